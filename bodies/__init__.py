@@ -1,0 +1,30 @@
+"""Body descriptions. Each module holds NAME, DOC, PARAMS (the parameter table) and
+build(p, b): the description of one robot for the parameter values p, given to the
+BodyBuilder b. `get(name)` finds a body; any object with the same three attributes
+(NAME, PARAMS, build) is a body too, so users can plug in their own.
+"""
+from importlib import import_module
+
+from taichi_so.errors import ParamError
+
+_MODULES = {
+    "twowheeled": "twowheeled",
+    "pendulum": "testing", "double_pendulum": "testing", "top": "testing", "sphere": "testing",
+    "tree": "testing", "tree21": "testing",
+}
+
+
+def names():
+    return sorted(_MODULES)
+
+
+def get(name):
+    if not isinstance(name, str):
+        for attr in ("NAME", "PARAMS", "build"):
+            if not hasattr(name, attr):
+                raise ParamError(f"body: a body object needs NAME, PARAMS and build(p, b); '{name!r}' lacks {attr}")
+        return name
+    if name not in _MODULES:
+        raise ParamError(f"body: unknown body '{name}'; allowed: {', '.join(names())}")
+    mod = import_module(f"{__name__}.{_MODULES[name]}")
+    return getattr(mod, "BODIES", {}).get(name, mod)

@@ -1,0 +1,86 @@
+"""Joint-space actuation: motor targets from commands, and the implicit joint torques.
+
+Every joint force law here is a spring-damper toward a target, integrated implicitly
+("stable PD"): with qd+ = qd + h qdd, tau = -kp (q + h qd+ - q*) - kd (qd+ - qd*) equals
+tau~ - (h kd + h^2 kp) qdd, so the ABA pivot gets dimp = h kd + h^2 kp and the explicit part
+tau~ is what remains. A law whose tau~ exceeds its torque cap is applied as the capped
+constant instead (no implicit term). Laws: passive springs, joint limits, velocity motors,
+PD(+I) position servos and LPZRobots' velocity-controlled position servos.
+"""
+import taichi as ti
+
+ACT_VELOCITY = 1
+ACT_POSITION = 2
+ACT_SERVO_VEL = 3
+
+
+@ti.func
+def motor_targets(m: ti.template(), io: ti.template(), e, nm: ti.template()):
+    """Map motor commands u in [-1, 1] to joint targets (a rate or an angle); once per control step."""
+    for i in range(nm):
+        b = m.motor_joint[i]
+        u = ti.min(1.0, ti.max(-1.0, io.y[e, i]))
+        t = 0.0
+        if m.act_type[b] == ACT_VELOCITY:
+            t = m.act_scale[e, b] * u
+        elif m.act_type[b] == ACT_POSITION and m.act_scale[e, b] == 0.0:
+            t = u * m.act_hi[e, b] if u > 0.0 else -u * m.act_lo[e, b]
+        else:
+            t = m.act_center[e, b] + u * m.act_halfwidth[e, b]
+        io.target[e, b] = t
+
+
+@ti.func
+def capped(tau, cap, dimp_if_free, tau_out, dimp_out):
+    """Add a law's torque: implicit when |tau| <= cap, else the capped constant."""
+    t, d = tau_out, dimp_out
+    if ti.abs(tau) > cap:
+        t += cap if tau > 0.0 else -cap
+    else:
+        t += tau
+        d += dimp_if_free
+    return t, d
+
+
+@ti.func
+def joint_torques(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), e,
+                  nb: ti.template(), h):
+    for b in range(1, nb):
+        q, qd = s.q[e, b], s.qd[e, b]
+        tau, dimp = 0.0, 0.0
+        k, c = m.spring_k[e, b], m.spring_c[e, b]
+        if k != 0.0 or c != 0.0:
+            tau += -k * (q + h * qd - m.spring_q0[e, b]) - c * qd
+            dimp += h * c + h * h * k
+        if m.has_limit[b] != 0:
+            kl, cl = m.limit_k[e], m.limit_c[e]
+            if q < m.limit_lo[e, b]:
+                tau += -kl * (q + h * qd - m.limit_lo[e, b]) - cl * qd
+                dimp += h * cl + h * h * kl
+            elif q > m.limit_hi[e, b]:
+                tau += -kl * (q + h * qd - m.limit_hi[e, b]) - cl * qd
+                dimp += h * cl + h * h * kl
+        at = m.act_type[b]
+        if at != 0:
+            target = io.target[e, b]
+            gain, cap = m.act_gain[e, b], m.act_cap[e, b]
+            if at == ACT_VELOCITY:
+                tau, dimp = capped(-gain * (qd - target), cap, h * gain, tau, dimp)
+            elif at == ACT_POSITION:
+                kd, ki = m.act_damp[e, b], m.act_ki[e, b]
+                err = target - q
+                integral = s.servo_i[e, b]
+                if ki != 0.0:
+                    integral = ti.min(0.5, ti.max(-0.5, integral + h * err))
+                    s.servo_i[e, b] = integral
+                law = gain * (err - h * qd) - kd * qd + ki * integral
+                tau, dimp = capped(law, cap, h * kd + h * h * gain, tau, dimp)
+            else:
+                err = target - q
+                rate = 0.5 * m.act_vmax[e, b] * err
+                lim = ti.abs(err) / h
+                rate = ti.min(lim, ti.max(-lim, rate))
+                cap_e = cap * ti.tanh(ti.abs(err) / m.act_halfwidth[e, b] + m.act_damp[e, b])
+                tau, dimp = capped(-gain * (qd - rate), cap_e, h * gain, tau, dimp)
+        w.tau[e, b] = tau
+        w.dimp[e, b] = dimp

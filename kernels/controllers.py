@@ -1,0 +1,82 @@
+"""The controller hook and the fixed controllers of the engine.
+
+A controller is a `ti.data_oriented` object with
+  allocate(fields)                     allocate its per-env state on the batch's fields
+  act(e, step, t, io)     (ti.func)    read io.x[e, :], write io.y[e, :]; once per control step
+  record(e, rec, slot, offset) (ti.func) write its recorded channels
+and the Python-side description in `taichi_so/controllers.py`. The learning controllers plug
+in the same way without changes to the engine.
+"""
+import taichi as ti
+
+from . import spatial as sp
+
+
+@ti.data_oriented
+class ConstantKernel:
+    """y_i = u for every motor."""
+
+    def __init__(self, ns, nm):
+        self.ns, self.nm = ns, nm
+
+    def allocate(self, f):
+        self.u = f.per_env(ti.f64)
+
+    @ti.func
+    def act(self, e, step, t, io: ti.template()):
+        for i in range(self.nm):
+            io.y[e, i] = self.u[e]
+
+    @ti.func
+    def record(self, e, rec: ti.template(), slot, offset):
+        pass
+
+
+@ti.data_oriented
+class SineKernel:
+    """Open loop: y_i = amplitude * sin(2 pi frequency t + i * phase)."""
+
+    def __init__(self, ns, nm):
+        self.ns, self.nm = ns, nm
+
+    def allocate(self, f):
+        self.amplitude = f.per_env(ti.f64)
+        self.frequency = f.per_env(ti.f64)
+        self.phase = f.per_env(ti.f64)
+
+    @ti.func
+    def act(self, e, step, t, io: ti.template()):
+        for i in range(self.nm):
+            io.y[e, i] = self.amplitude[e] * ti.sin(2.0 * 3.141592653589793 * self.frequency[e] * t + i * self.phase[e])
+
+    @ti.func
+    def record(self, e, rec: ti.template(), slot, offset):
+        pass
+
+
+@ti.data_oriented
+class LinearKernel:
+    """y = tanh(C x + h) with fixed C (m x n) and h; sums over sensors use the pairwise tree."""
+
+    def __init__(self, ns, nm):
+        self.ns, self.nm = ns, nm
+
+    def allocate(self, f):
+        self.C = f.per_env(ti.f64, max(self.nm, 1), max(self.ns, 1))
+        self.h = f.per_env(ti.f64, max(self.nm, 1))
+        self.buf = f.per_env(ti.f64, max(self.ns, 1))
+
+    @ti.func
+    def act(self, e, step, t, io: ti.template()):
+        for i in range(self.nm):
+            for j in range(self.ns):
+                self.buf[e, j] = self.C[e, i, j] * io.x[e, j]
+            sp.tree_sum(self.buf, e, 0, self.ns)
+            io.y[e, i] = ti.tanh(self.buf[e, 0] + self.h[e, i])
+
+    @ti.func
+    def record(self, e, rec: ti.template(), slot, offset):
+        for i in range(self.nm):
+            for j in range(self.ns):
+                rec[e, slot, offset + i * self.ns + j] = self.C[e, i, j]
+            rec[e, slot, offset + self.nm * self.ns + i] = self.h[e, i]

@@ -1,0 +1,51 @@
+"""Forward pass: poses, motion subspaces, velocities and spatial inertias of all bodies.
+
+R_b = R_parent J_b Rot(k_b, q_b) (revolute) or R_parent J_b (prismatic), where J_b is the
+fixed parent-to-child rotation at q = 0 and k_b the joint axis; body frames sit at their
+joints. Writes Scratch R, p, com_w, S, v, c and IA (= the body's own spatial inertia).
+"""
+import taichi as ti
+
+from . import spatial as sp
+
+REVOLUTE = 1
+
+
+@ti.func
+def forward_kinematics(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template()):
+    for b in range(nb):
+        R = sp.mat3(0.0)
+        p = sp.vec3(0.0)
+        v = sp.vec6(0.0)
+        if b == 0:
+            R = sp.quat_to_mat(s.base_quat[e])
+            p = s.base_pos[e]
+            v = s.base_vel[e]
+            w.S[e, 0] = sp.vec6(0.0)
+            w.c[e, 0] = sp.vec6(0.0)
+        else:
+            lam = m.parent[b]
+            Rl = w.R[e, lam]
+            J = m.joint_rot[e, b]
+            k = m.joint_axis[e, b]
+            a = Rl @ (J @ k)
+            qb, qdb = s.q[e, b], s.qd[e, b]
+            S = sp.vec6(0.0)
+            if m.jtype[b] == REVOLUTE:
+                R = Rl @ J @ sp.rotation(k, qb)
+                p = w.p[e, lam] + Rl @ m.joint_anchor[e, b]
+                S = sp.join(a, p.cross(a))
+            else:
+                R = Rl @ J
+                p = w.p[e, lam] + Rl @ (m.joint_anchor[e, b] + (J @ k) * qb)
+                S = sp.join(sp.vec3(0.0), a)
+            vj = S * qdb
+            v = w.v[e, lam] + vj
+            w.S[e, b] = S
+            w.c[e, b] = sp.cross_motion(v, vj)
+        w.R[e, b] = R
+        w.p[e, b] = p
+        w.v[e, b] = v
+        cw = p + R @ m.com[e, b]
+        w.com_w[e, b] = cw
+        w.IA[e, b] = sp.spatial_inertia(m.mass[e, b], cw, R @ m.inertia[e, b] @ R.transpose())

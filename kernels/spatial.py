@@ -1,0 +1,140 @@
+"""Spatial algebra in the world frame about the origin O (physics_design.md section 3.3).
+
+Motion vectors v = (w; v_O), force vectors f = (n_O; f). Every function here is a pure
+ti.func on small local vectors; 6x6 is the largest local matrix.
+"""
+import taichi as ti
+
+vec3 = ti.types.vector(3, ti.f64)
+vec4 = ti.types.vector(4, ti.f64)
+vec6 = ti.types.vector(6, ti.f64)
+mat3 = ti.types.matrix(3, 3, ti.f64)
+mat6 = ti.types.matrix(6, 6, ti.f64)
+
+
+@ti.func
+def top(v):
+    return vec3(v[0], v[1], v[2])
+
+
+@ti.func
+def bottom(v):
+    return vec3(v[3], v[4], v[5])
+
+
+@ti.func
+def join(a, b):
+    return vec6(a[0], a[1], a[2], b[0], b[1], b[2])
+
+
+@ti.func
+def skew(v):
+    return mat3([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+@ti.func
+def cross_motion(v, u):
+    """v x_m u for motion vectors."""
+    w, vo = top(v), bottom(v)
+    return join(w.cross(top(u)), w.cross(bottom(u)) + vo.cross(top(u)))
+
+
+@ti.func
+def cross_force(v, f):
+    """v x_f f for a motion vector v and a force vector f."""
+    w, vo = top(v), bottom(v)
+    return join(w.cross(top(f)) + vo.cross(bottom(f)), w.cross(bottom(f)))
+
+
+@ti.func
+def spatial_inertia(m, c, Ic):
+    """Spatial inertia about O of a body of mass m, world centre of mass c and world
+    rotational inertia Ic about the centre of mass."""
+    C = skew(c)
+    upper = Ic - m * (C @ C)
+    out = mat6(0.0)
+    for i, j in ti.static(ti.ndrange(3, 3)):
+        out[i, j] = upper[i, j]
+        out[i, j + 3] = m * C[i, j]
+        out[i + 3, j] = -m * C[i, j]
+    for i in ti.static(range(3)):
+        out[i + 3, i + 3] = m
+    return out
+
+
+@ti.func
+def wrench_at(x, F):
+    """Force F applied at world point x, as a force vector about O."""
+    return join(x.cross(F), F)
+
+
+@ti.func
+def rotation(k, q):
+    """Rodrigues: rotation by angle q about the unit axis k."""
+    s, c = ti.sin(q), ti.cos(q)
+    K = skew(k)
+    return ti.Matrix.identity(ti.f64, 3) + s * K + (1.0 - c) * (K @ K)
+
+
+@ti.func
+def quat_to_mat(q):
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    return mat3([[1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+                 [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
+                 [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)]])
+
+
+@ti.func
+def quat_integrate(q, w, h):
+    """q + h/2 (0, w) (x) q, re-normalised; w is the world-frame angular velocity."""
+    dq = vec4(-w[0] * q[1] - w[1] * q[2] - w[2] * q[3],
+              w[0] * q[0] + w[1] * q[3] - w[2] * q[2],
+              w[1] * q[0] + w[2] * q[1] - w[0] * q[3],
+              w[2] * q[0] + w[0] * q[2] - w[1] * q[1])
+    r = q + (0.5 * h) * dq
+    return r / ti.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3])
+
+
+@ti.func
+def solve6(A, b):
+    """Solve A x = b for a symmetric positive-definite 6x6 A (unrolled Cholesky)."""
+    L = mat6(0.0)
+    for j in ti.static(range(6)):
+        d = A[j, j]
+        for k in ti.static(range(j)):
+            d -= L[j, k] * L[j, k]
+        L[j, j] = ti.sqrt(d)
+        for i in ti.static(range(j + 1, 6)):
+            s = A[i, j]
+            for k in ti.static(range(j)):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    y = vec6(0.0)
+    for i in ti.static(range(6)):
+        s = b[i]
+        for k in ti.static(range(i)):
+            s -= L[i, k] * y[k]
+        y[i] = s / L[i, i]
+    x = vec6(0.0)
+    for ii in ti.static(range(6)):
+        i = ti.static(5 - ii)
+        s = y[i]
+        for k in ti.static(range(i + 1, 6)):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+    return x
+
+
+@ti.func
+def tree_sum(buf: ti.template(), e, start, n):
+    """Pairwise sum of buf[e, start:start+n] into buf[e, start] (stride doubling).
+
+    Mirror partners placed at sibling leaves of this tree (checked by the model builder)
+    are added to each other before anything else, which keeps mirrored runs bit-exact."""
+    s = 1
+    while s < n:
+        i = 0
+        while i + s < n:
+            buf[e, start + i] = buf[e, start + i] + buf[e, start + i + s]
+            i += 2 * s
+        s *= 2

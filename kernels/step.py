@@ -1,0 +1,114 @@
+"""The fused kernel: one launch advances every env by n_ctrl control steps of n_sub substeps.
+
+Per control step and env (serial inside the env's thread):
+  substep 0: forward kinematics -> sensors -> controller -> motor targets
+  each substep: forward kinematics, external forces, joint torques, ABA, integration
+  then: step counter, divergence check (a non-finite env is frozen), recording.
+The only parallel loop is over envs, and nothing in it writes another env's data.
+"""
+import taichi as ti
+
+from . import spatial as sp
+from .actuators import joint_torques, motor_targets
+from .aba import articulated_body
+from .forces import external_forces
+from .integrate import integrate
+from .kinematics import forward_kinematics
+from .sensors import sense
+
+
+@ti.func
+def non_finite(x):
+    return (x - x) != 0.0
+
+
+@ti.data_oriented
+class Engine:
+    def __init__(self, fields, controller, floating: bool, n_rec_base: int):
+        self.f = fields
+        self.ctrl = controller
+        self.floating = bool(floating)
+        self.n_rec_base = n_rec_base   # controller channels start here in a record row
+        self.m, self.s, self.io, self.w = fields.model, fields.state, fields.io, fields.scratch
+        self.envs, self.nb, self.ns, self.nm, self.nr = fields.envs, fields.nb, fields.ns, fields.nm, fields.nr
+
+    @ti.func
+    def diverged(self, e, s: ti.template()):
+        bad = False
+        for i in ti.static(range(3)):
+            bad = bad or non_finite(s.base_pos[e][i])
+        for i in ti.static(range(4)):
+            bad = bad or non_finite(s.base_quat[e][i])
+        for i in ti.static(range(6)):
+            bad = bad or non_finite(s.base_vel[e][i])
+        for b in range(self.nb):
+            bad = bad or non_finite(s.q[e, b]) or non_finite(s.qd[e, b])
+        return bad
+
+    @ti.func
+    def write_record(self, e, slot, s: ti.template(), io: ti.template()):
+        nb, ns, nm = ti.static(self.nb, self.ns, self.nm)
+        p, v = s.base_pos[e], s.base_vel[e]
+        om = sp.top(v)
+        lin = sp.bottom(v) + om.cross(p)
+        for i in ti.static(range(3)):
+            io.rec[e, slot, i] = p[i]
+            io.rec[e, slot, 7 + i] = lin[i]
+            io.rec[e, slot, 10 + i] = om[i]
+        for i in ti.static(range(4)):
+            io.rec[e, slot, 3 + i] = s.base_quat[e][i]
+        k = 13
+        for b in range(1, nb):
+            io.rec[e, slot, k + b - 1] = s.q[e, b]
+            io.rec[e, slot, k + nb - 1 + b - 1] = s.qd[e, b]
+        k = 13 + 2 * (nb - 1)
+        for i in range(ns):
+            io.rec[e, slot, k + i] = io.x[e, i]
+        for i in range(nm):
+            io.rec[e, slot, k + ns + i] = io.y[e, i]
+        self.ctrl.record(e, io.rec, slot, self.n_rec_base)
+
+    @ti.func
+    def advance_env(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(),
+                    n_ctrl, n_sub, dt, step0, record_every):
+        nb, ns, nm, nr = ti.static(self.nb, self.ns, self.nm, self.nr)
+        h = dt / n_sub
+        slot = 0
+        for t in range(n_ctrl):
+            if s.frozen[e] == 0:
+                for k in range(n_sub):
+                    forward_kinematics(m, s, w, e, nb)
+                    if k == 0:
+                        sense(m, s, io, w, e, ns)
+                        self.ctrl.act(e, s.step[e], s.step[e] * dt, io)
+                        motor_targets(m, io, e, nm)
+                    external_forces(m, w, e, nb, nr)
+                    joint_torques(m, s, io, w, e, nb, h)
+                    articulated_body(m, w, e, nb, self.floating)
+                    integrate(s, w, e, nb, self.floating, h)
+                s.step[e] = s.step[e] + 1
+                if self.diverged(e, s):
+                    s.frozen[e] = 1
+                    s.diverged_step[e] = s.step[e]
+            if record_every > 0 and (step0 + t + 1) % record_every == 0:
+                self.write_record(e, slot, s, io)
+                slot += 1
+
+    @ti.kernel
+    def advance(self, n_ctrl: ti.i32, n_sub: ti.i32, dt: ti.f64, step0: ti.i32, record_every: ti.i32):
+        for e in range(self.envs):
+            self.advance_env(e, self.m, self.s, self.io, self.w, n_ctrl, n_sub, dt, step0, record_every)
+
+    @ti.func
+    def dynamics_env(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), h):
+        forward_kinematics(m, s, w, e, self.nb)
+        external_forces(m, w, e, self.nb, self.nr)
+        joint_torques(m, s, io, w, e, self.nb, h)
+        articulated_body(m, w, e, self.nb, self.floating)
+
+    @ti.kernel
+    def accelerations(self, h: ti.f64):
+        """qdd and the base acceleration for the current state and io.target, without integrating
+        (scratch a[e, 0] and qdd); for tests against independent dynamics."""
+        for e in range(self.envs):
+            self.dynamics_env(e, self.m, self.s, self.io, self.w, h)

@@ -1,0 +1,268 @@
+"""Body descriptions: the small builder that body files in `bodies/` use.
+
+A body file declares a parameter table (`PARAMS`) and a function `build(p, b)` that
+describes one robot for one set of parameter values `p` with the `BodyBuilder` `b`:
+segments (mass, inertia, placement, joint to the parent), contact spheres with their
+materials, actuators, sensors, motors, ropes and the mirror partners. The builder checks
+each call and `taichi_so.model.compile_model` turns one description per env into the
+arrays of a `Model` (topology shared, continuous data per env).
+
+Frames: z up, gravity along -z. Every body frame has its origin at the body's joint;
+at q = 0 a child frame is its parent frame rotated by `rot` (identity by default).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import BodyError
+
+JOINT_REVOLUTE = 1
+JOINT_PRISMATIC = 2
+
+ACT_NONE = 0
+ACT_VELOCITY = 1      # velocity motor: target rate = scale*u, torque cap
+ACT_POSITION = 2      # PD(+I) position servo: target angle from u, torque cap
+ACT_SERVO_VEL = 3     # velocity-controlled position servo (LPZRobots OneAxisServoVel)
+
+SENSOR_JOINT_ANGLE = 0   # scale*(q - center)
+SENSOR_JOINT_RATE = 1    # scale*qd
+SENSOR_BODY_ANGVEL = 2   # scale * (omega . R axis_local), axis in the body frame
+SENSOR_BODY_LINVEL = 3   # scale * (v_com . R axis_local)
+SENSOR_BODY_LINVEL_WORLD = 4  # scale * (v_com . axis_world)
+
+
+@dataclass
+class Material:
+    """LPZRobots substance: roughness (friction), slip (m/s per N), hardness, elasticity."""
+    roughness: float = 0.8
+    slip: float = 0.01
+    hardness: float = 40.0
+    elasticity: float = 0.5
+
+    @staticmethod
+    def plastic(roughness=0.8):
+        return Material(roughness, 0.01, 40.0, 0.5)
+
+    @staticmethod
+    def rubber(hardness=50.0, slip=0.0):
+        return Material(3.0, slip, hardness, 0.95)
+
+    @staticmethod
+    def metal(roughness=0.8):
+        return Material(roughness, 0.01, 200.0, 0.8)
+
+
+def contact_params(a: Material, b: Material):
+    """Spring k [N/m], damper c [N s/m], friction mu, slip [m/(s N)] of one contact
+    point between materials a and b (LPZRobots' formulas, robots_spec.md section 2)."""
+    h1, h2 = a.hardness, b.hardness
+    k = 100.0 * h1 * h2 / (h1 + h2)
+    c = 50.0 * ((1.0 - a.elasticity) * h2 + (1.0 - b.elasticity) * h1) / (h1 + h2)
+    return k, c, a.roughness * b.roughness, a.slip + b.slip
+
+
+def box_inertia(m, sx, sy, sz):
+    return np.diag([m * (sy * sy + sz * sz) / 12, m * (sx * sx + sz * sz) / 12, m * (sx * sx + sy * sy) / 12])
+
+
+def sphere_inertia(m, r):
+    return np.eye(3) * (0.4 * m * r * r)
+
+
+def capsule_inertia(m, r, length, axis=0):
+    """Solid capsule of total mass m, radius r, cylinder length `length` along `axis`."""
+    vc = np.pi * r * r * length
+    vs = 4.0 / 3.0 * np.pi * r ** 3
+    mc, ms = m * vc / (vc + vs), m * vs / (vc + vs)
+    i_ax = mc * r * r / 2 + ms * 2 * r * r / 5
+    i_tr = mc * (3 * r * r + length * length) / 12 + ms * (2 * r * r / 5 + length * length / 4 + 3 * length * r / 8)
+    d = np.full(3, i_tr)
+    d[axis] = i_ax
+    return np.diag(d)
+
+
+@dataclass
+class Segment:
+    name: str
+    parent: int
+    joint: int            # JOINT_* (ignored for the base)
+    axis: np.ndarray
+    anchor: np.ndarray    # joint origin in the parent frame (base: initial world position)
+    rot: np.ndarray       # parent frame -> child frame at q = 0 (base: initial orientation)
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    armature: float
+    q0: float             # initial joint position
+    limit: tuple          # (lo, hi) or None
+    spring: tuple         # (k, c, q_rest)
+    actuator: dict | None = None
+
+
+@dataclass
+class BodySpec:
+    """Everything one robot description holds, in plain numbers (one env's worth)."""
+    name: str
+    floating: bool
+    segments: list = field(default_factory=list)
+    contacts: list = field(default_factory=list)     # (segment, pos, radius, Material)
+    sensors: list = field(default_factory=list)      # dicts
+    motors: list = field(default_factory=list)       # segment index of the actuated joint
+    ropes: list = field(default_factory=list)        # dicts
+    mirrors: dict = field(default_factory=dict)      # plane -> list of (a, b) segment pairs
+    sensor_names: list = field(default_factory=list)
+    motor_names: list = field(default_factory=list)
+
+
+def _vec(x, n, what):
+    a = np.asarray(x, dtype=np.float64)
+    if a.shape != (n,):
+        raise BodyError(f"{what}: expected {n} numbers, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise BodyError(f"{what}: values must be finite")
+    return a
+
+
+class BodyBuilder:
+    """Collects one robot's description. Names are unique; bodies come in topological,
+    breadth-first order with mirror partners adjacent among siblings (checked later)."""
+
+    def __init__(self, name: str, source: str = "<body>"):
+        self.spec = BodySpec(name=name, floating=True)
+        self.source = source
+        self._index: dict[str, int] = {}
+
+    # -- segments --------------------------------------------------------------------
+    def _seg(self, name):
+        if name not in self._index:
+            raise BodyError(f"{self.source}: unknown segment '{name}' (known: {', '.join(self._index)})")
+        return self._index[name]
+
+    def _add(self, seg: Segment):
+        if seg.name in self._index:
+            raise BodyError(f"{self.source}: segment '{seg.name}' defined twice")
+        if not (seg.mass > 0 or seg.mass == 0 and seg.parent >= 0):
+            raise BodyError(f"{self.source}: segment '{seg.name}': mass must be > 0 (massless links only "
+                            f"as joint chains), got {seg.mass}")
+        I = seg.inertia
+        if I.shape != (3, 3) or not np.allclose(I, I.T) or np.linalg.eigvalsh(I).min() < 0:
+            raise BodyError(f"{self.source}: segment '{seg.name}': inertia must be a symmetric "
+                            f"positive semi-definite 3x3 matrix")
+        self._index[seg.name] = len(self.spec.segments)
+        self.spec.segments.append(seg)
+
+    def base(self, name, mass, inertia, com=(0, 0, 0), pos=(0, 0, 0), rot=None, floating=True):
+        if self.spec.segments:
+            raise BodyError(f"{self.source}: the base must be the first segment")
+        self.spec.floating = bool(floating)
+        self._add(Segment(name, -1, 0, np.zeros(3), _vec(pos, 3, f"{name}.pos"),
+                          np.eye(3) if rot is None else np.asarray(rot, float), float(mass),
+                          _vec(com, 3, f"{name}.com"), np.asarray(inertia, float), 0.0, 0.0, None,
+                          (0.0, 0.0, 0.0)))
+
+    def link(self, name, parent, joint="revolute", axis=(0, 1, 0), anchor=(0, 0, 0), mass=0.0,
+             inertia=None, com=(0, 0, 0), rot=None, armature=1e-3, q0=0.0, limit=None, spring=None):
+        """Add a segment joined to `parent` by a 1-DOF joint (`revolute` or `prismatic`).
+        `axis` and `anchor` are in the parent frame; `limit` = (lo, hi); `spring` = (k, c, q_rest)."""
+        jt = {"revolute": JOINT_REVOLUTE, "prismatic": JOINT_PRISMATIC}.get(joint)
+        if jt is None:
+            raise BodyError(f"{self.source}: segment '{name}': joint must be 'revolute' or 'prismatic', got '{joint}'")
+        ax = _vec(axis, 3, f"{name}.axis")
+        if abs(np.linalg.norm(ax) - 1.0) > 1e-12:
+            raise BodyError(f"{self.source}: segment '{name}': axis must be a unit vector, got {axis}")
+        if limit is not None and not (limit[0] < limit[1]):
+            raise BodyError(f"{self.source}: segment '{name}': limit must be (lo, hi) with lo < hi, got {limit}")
+        if armature < 0:
+            raise BodyError(f"{self.source}: segment '{name}': armature must be >= 0, got {armature}")
+        self._add(Segment(name, self._seg(parent), jt, ax, _vec(anchor, 3, f"{name}.anchor"),
+                          np.eye(3) if rot is None else np.asarray(rot, float), float(mass),
+                          _vec(com, 3, f"{name}.com"),
+                          np.zeros((3, 3)) if inertia is None else np.asarray(inertia, float),
+                          float(armature), float(q0), None if limit is None else (float(limit[0]), float(limit[1])),
+                          (0.0, 0.0, 0.0) if spring is None else tuple(float(v) for v in spring)))
+
+    # -- contacts, ropes ---------------------------------------------------------------
+    def sphere_contact(self, segment, center, radius, material: Material):
+        if radius < 0:
+            raise BodyError(f"{self.source}: contact on '{segment}': radius must be >= 0, got {radius}")
+        self.spec.contacts.append((self._seg(segment), _vec(center, 3, f"{segment}.contact"), float(radius), material))
+
+    def capsule_contact(self, segment, p0, p1, radius, material: Material):
+        """A capsule against the plane is exact with its two end spheres."""
+        self.sphere_contact(segment, p0, radius, material)
+        self.sphere_contact(segment, p1, radius, material)
+
+    def box_contact(self, segment, size, material: Material, center=(0, 0, 0)):
+        """The 8 corners of a box, ordered by the signs of (x, y, z) so that any axis mirror
+        maps the pairwise sum tree onto itself."""
+        c = np.asarray(center, float)
+        h = np.asarray(size, float) / 2
+        for sz in (1, -1):
+            for sx in (1, -1):
+                for sy in (1, -1):
+                    self.sphere_contact(segment, c + h * (sx, sy, sz), 0.0, material)
+
+    def rope(self, segment, point, anchor, k, c=0.0, rest=0.0, dims=(1, 1, 1)):
+        """Elastic rope from world `anchor` to `point` (segment frame); tension only;
+        `dims` masks which world coordinates the rope acts in (the bungee uses z only)."""
+        if k < 0 or c < 0 or rest < 0:
+            raise BodyError(f"{self.source}: rope on '{segment}': k, c, rest must be >= 0")
+        self.spec.ropes.append(dict(segment=self._seg(segment), point=_vec(point, 3, "rope.point"),
+                                    anchor=_vec(anchor, 3, "rope.anchor"), k=float(k), c=float(c),
+                                    rest=float(rest), dims=np.asarray(dims, float)))
+
+    # -- actuators, motors, sensors ----------------------------------------------------
+    def velocity_motor(self, segment, scale, cap, gain):
+        """Motor command u in [-1, 1] -> target joint rate scale*u; implicit damper of
+        `gain` [N m s/rad] toward it, torque capped at `cap`."""
+        self._motor(segment, dict(type=ACT_VELOCITY, scale=float(scale), cap=float(cap), gain=float(gain),
+                                  damp=0.0, ki=0.0, lo=0.0, hi=0.0, vmax=0.0))
+
+    def position_servo(self, segment, lo, hi, kp, kd, cap, ki=0.0, centered=False):
+        """PD(+I) servo: u -> target angle (u*hi for u>0, -u*lo for u<0; or linear over
+        [lo, hi] when centered), torque capped at `cap`."""
+        self._motor(segment, dict(type=ACT_POSITION, scale=1.0 if centered else 0.0, cap=float(cap),
+                                  gain=float(kp), damp=float(kd), ki=float(ki), lo=float(lo), hi=float(hi), vmax=0.0))
+
+    def servo_vel(self, segment, lo, hi, power, damp, vmax, gain):
+        """LPZRobots' velocity-controlled position servo: target angle linear over [lo, hi],
+        desired rate (vmax/2)*error, torque cap power*tanh(2|e|/(hi-lo) + damp)."""
+        self._motor(segment, dict(type=ACT_SERVO_VEL, scale=1.0, cap=float(power), gain=float(gain),
+                                  damp=float(damp), ki=0.0, lo=float(lo), hi=float(hi), vmax=float(vmax)))
+
+    def _motor(self, segment, act):
+        i = self._seg(segment)
+        if i == 0:
+            raise BodyError(f"{self.source}: the base '{segment}' has no joint to actuate")
+        seg = self.spec.segments[i]
+        if seg.actuator is not None:
+            raise BodyError(f"{self.source}: segment '{segment}' has two actuators")
+        if act["cap"] <= 0 or act["gain"] < 0:
+            raise BodyError(f"{self.source}: motor on '{segment}': cap must be > 0 and gain >= 0")
+        seg.actuator = act
+        self.spec.motors.append(i)
+        self.spec.motor_names.append(segment)
+
+    def sensor(self, name, kind, segment, scale=1.0, axis=(1, 0, 0), center=0.0):
+        kinds = {"joint_angle": SENSOR_JOINT_ANGLE, "joint_rate": SENSOR_JOINT_RATE,
+                 "body_angvel": SENSOR_BODY_ANGVEL, "body_linvel": SENSOR_BODY_LINVEL,
+                 "body_linvel_world": SENSOR_BODY_LINVEL_WORLD}
+        if kind not in kinds:
+            raise BodyError(f"{self.source}: sensor '{name}': kind must be one of {sorted(kinds)}, got '{kind}'")
+        i = self._seg(segment)
+        if kinds[kind] <= SENSOR_JOINT_RATE and i == 0:
+            raise BodyError(f"{self.source}: sensor '{name}': the base has no joint")
+        self.spec.sensors.append(dict(kind=kinds[kind], segment=i, scale=float(scale),
+                                      axis=_vec(axis, 3, f"sensor {name}.axis"), center=float(center)))
+        self.spec.sensor_names.append(name)
+
+    # -- mirror map --------------------------------------------------------------------
+    def mirror(self, plane, pairs=()):
+        """Declare the mirror `plane` ('y': left-right, y -> -y; 'x': fore-aft, x -> -x) and
+        its partner segments; unlisted segments map onto themselves. Joint, sensor and motor
+        signs follow from the geometry and are checked by `compile_model`."""
+        if plane not in ("x", "y"):
+            raise BodyError(f"{self.source}: mirror plane must be 'x' or 'y', got '{plane}'")
+        self.spec.mirrors[plane] = [(self._seg(a), self._seg(b)) for a, b in pairs]

@@ -1,0 +1,61 @@
+"""Taichi initialisation: one `ti.init` per process, always f64 and without fast math.
+
+`init(arch, threads)` is called by the first Simulation if the user has not called it;
+the thread count can also come from the environment variable TAICHI_SO_THREADS.
+"""
+from __future__ import annotations
+
+import os
+import platform
+
+import numpy as np
+
+_state: dict = {}
+
+
+def init(arch: str = "cpu", threads: int | None = None, offline_cache: bool = True):
+    """Initialise Taichi for taichi-so. Calling it again with the same settings is a no-op;
+    other settings raise, since Taichi cannot be re-initialised without losing all fields."""
+    import taichi as ti
+
+    if threads is None and os.environ.get("TAICHI_SO_THREADS"):
+        try:
+            threads = int(os.environ["TAICHI_SO_THREADS"])
+        except ValueError:
+            raise ValueError(f"TAICHI_SO_THREADS must be a positive integer, got "
+                             f"'{os.environ['TAICHI_SO_THREADS']}'") from None
+    if threads is not None and threads < 1:
+        raise ValueError(f"threads must be a positive integer, got {threads}")
+    archs = {"cpu": ti.cpu, "cuda": ti.cuda, "gpu": ti.gpu}
+    if arch not in archs:
+        raise ValueError(f"arch must be one of {sorted(archs)}, got '{arch}'")
+    want = dict(arch=arch, threads=threads)
+    if _state:
+        if _state["request"] != want:
+            raise RuntimeError(f"taichi_so is already initialised with {_state['request']}; "
+                               f"start a new process for {want}")
+        return info()
+    kw = dict(arch=archs[arch], default_fp=ti.f64, default_ip=ti.i32, fast_math=False,
+              offline_cache=offline_cache, log_level=ti.WARN)
+    if threads is not None:
+        kw["cpu_max_num_threads"] = threads
+    ti.init(**kw)
+    cfg = ti.lang.impl.current_cfg()
+    _state.update(request=want, arch=str(cfg.arch).split(".")[-1],
+                  threads=int(cfg.cpu_max_num_threads))
+    return info()
+
+
+def ensure_init():
+    if not _state:
+        init()
+
+
+def info() -> dict:
+    """Arch, thread count and versions, as written into every log."""
+    import taichi as ti
+    from . import __version__
+
+    return dict(arch=_state.get("arch"), threads=_state.get("threads"), taichi=".".join(map(str, ti.__version__)),
+                numpy=np.__version__, python=platform.python_version(), taichi_so=__version__,
+                machine=platform.machine(), fast_math=False, default_fp="f64")

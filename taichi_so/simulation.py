@@ -1,0 +1,365 @@
+"""Simulation: the public handle on one batch of robots.
+
+    sim = Simulation("twowheeled", envs=64, seed=1, controller="so2",
+                     params={"wheel_size": np.linspace(1.0, 1.2, 64)})
+    out = sim.run(seconds=60)          # dict of numpy arrays, time x env x channel
+    snap = sim.snapshot(); sim.restore(snap); sim.save("run.npz"); Simulation.load("run.npz")
+
+Recorded channels (`record=` takes group names; `record=()` records nothing):
+  "base":       base_pos (3), base_quat (w, x, y, z), base_vel (velocity of the base origin),
+                base_angvel (world frame)
+  "joints":     q, qd (one column per joint, segments 1..NB-1 in model order)
+  "sensors":    x, the sensor values the controller saw at the start of the control step
+  "motors":     y, the motor commands it gave
+  "controller": the controller's parameters (e.g. C (m x n) and h (m) for "fixed"/"so2")
+Every record row is the state after a control step whose index is a multiple of
+record_every; `time` holds those steps' end times.
+"""
+from __future__ import annotations
+
+import json
+import os
+import warnings
+
+import numpy as np
+
+from . import controllers as ctl
+from . import runtime
+from .builder import BodyBuilder
+from .errors import ParamError, SnapshotError
+from .model import MIRROR_DIAG, compile_model
+from .params import RUN_PARAMS, resolve
+
+BASE_CHANNELS = [("base_pos", 3), ("base_quat", 4), ("base_vel", 3), ("base_angvel", 3)]
+DEFAULT_RECORD = ("base", "sensors", "motors", "controller")
+GROUPS = ("base", "joints", "sensors", "motors", "controller")
+STATE_FIELDS = ("base_pos", "base_quat", "base_vel", "q", "qd", "servo_i", "noise_m", "step", "seed",
+                "frozen", "diverged_step")
+IO_FIELDS = ("x", "y", "target")
+MAX_STEPS_PER_LAUNCH = 5000
+MAX_RECORD_DOUBLES = 4_000_000
+
+
+def env_seeds(seed, envs):
+    """Per-env RNG seeds: hash(seed, env) for a scalar seed; an array of envs seeds is used as is."""
+    from .kernels.rng import pcg_np
+
+    a = np.asarray(seed)
+    if a.ndim == 0:
+        if not float(seed).is_integer() or int(seed) < 0 or int(seed) >= 2 ** 32:
+            raise ParamError(f"seed must be an integer in [0, 2^32), got {seed}")
+        return pcg_np(pcg_np(np.uint32(int(seed))) ^ pcg_np(np.arange(envs, dtype=np.uint32) + np.uint32(0x68E31DA4)))
+    if a.shape != (envs,) or not np.all(a == np.round(a)) or a.min() < 0 or a.max() >= 2 ** 32:
+        raise ParamError(f"seed must be an integer or an array of {envs} integers in [0, 2^32)")
+    return a.astype(np.uint32)
+
+
+def _field_shape(f):
+    shape = tuple(f.shape)
+    if hasattr(f, "n"):
+        shape += (f.n,) if getattr(f, "ndim", 2) == 1 else (f.n, f.m)
+    return shape
+
+
+def _put(field, array):
+    """Copy `array` into `field`, zero-padding the axes the field holds with size 1 for 0."""
+    target = np.zeros(_field_shape(field), dtype=np.float64 if field.dtype != _i32() else np.int32)
+    a = np.asarray(array)
+    target[tuple(slice(0, n) for n in a.shape)] = a
+    field.from_numpy(target.astype(_np_dtype(field)))
+
+
+def _i32():
+    import taichi as ti
+    return ti.i32
+
+
+def _np_dtype(field):
+    import taichi as ti
+    return {ti.i32: np.int32, ti.u32: np.uint32, ti.f64: np.float64}[field.dtype]
+
+
+class Simulation:
+    def __init__(self, body, envs: int = 1, seed=0, controller="fixed", params: dict | None = None):
+        from . import bodies as body_registry
+        from .kernels.fields import Fields
+        from .kernels.step import Engine
+
+        runtime.ensure_init()
+        if not isinstance(envs, (int, np.integer)) or envs < 1:
+            raise ParamError(f"envs must be a positive integer, got {envs!r}")
+        self.envs = int(envs)
+        self.body = body_registry.get(body)
+        self.controller = ctl.make(controller)
+        self._user_params = {k: np.asarray(v, dtype=np.float64) for k, v in (params or {}).items()}
+        tables = [(f"body '{self.body.NAME}'", self.body.PARAMS), ("run", RUN_PARAMS),
+                  (f"controller '{self.controller.name}'", self.controller.PARAMS)]
+        self.params = resolve(params, tables, self.envs)
+        self.seed_arg = seed
+        seeds = env_seeds(seed, self.envs)
+
+        source = f"body '{self.body.NAME}'"
+        specs = []
+        for e in range(self.envs):
+            b = BodyBuilder(self.body.NAME, source)
+            self.body.build({k: float(self.params[k][e]) for k in self.body.PARAMS}, b)
+            specs.append(b.spec)
+        ground = {k: self.params["ground_" + k] for k in ("hardness", "elasticity", "roughness", "slip")}
+        self.model = m = compile_model(self.body.NAME, specs, source, ground)
+        self.dt = float(self.params["dt"][0])
+        self.substeps = int(self.params["substeps"][0])
+
+        self._kernel = self.controller.make_kernel(m.ns, m.nm)
+        self._layout = self._record_layout()
+        n_channels = sum(int(np.prod(s)) for _, _, s in self._layout)
+        self._slots = int(max(1, min(512, MAX_RECORD_DOUBLES // max(1, self.envs * n_channels))))
+        self.fields = Fields(self.envs, m.nb, m.nc, m.ns, m.nm, m.nr, self._slots, n_channels,
+                             env_fastest=runtime.info()["arch"] not in ("x64", "arm64"),
+                             extra=self._kernel.allocate)
+        ctrl_offset = 13 + 2 * (m.nb - 1) + m.ns + m.nm  # controller channels follow base, joints, x, y
+        self._engine = Engine(self.fields, self._kernel, m.floating, ctrl_offset)
+        self._upload_model()
+        self._step = 0
+        self.diverged: dict[int, int] = {}
+        self._reset_state(seeds)
+
+    # -- set-up ----------------------------------------------------------------------------
+    def _record_layout(self):
+        m = self.model
+        nj = m.nb - 1
+        layout, o = [], 0
+        for name, n in BASE_CHANNELS + [("q", nj), ("qd", nj), ("x", m.ns), ("y", m.nm)]:
+            layout.append((name, o, (n,)))
+            o += n
+        for name, shape in self.controller.record_layout(m.ns, m.nm):
+            layout.append((name, o, shape))
+            o += int(np.prod(shape))
+        return layout
+
+    def _upload_model(self):
+        m, f = self.model, self.fields.model
+        for name in ("parent", "jtype", "child_start", "child_count", "contact_start", "contact_count",
+                     "act_type", "has_limit", "motor_joint", "sensor_kind", "sensor_seg", "rope_seg"):
+            _put(getattr(f, name), getattr(m, name))
+        for name, a in m.arrays.items():
+            if hasattr(f, name):
+                _put(getattr(f, name), a)
+        p = self.params
+        for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "limit_k", "limit_c"):
+            _put(getattr(f, name), p[name])
+        steps = np.minimum(np.ceil(p["noise_seconds"] / self.dt - 1e-9), 2 ** 31 - 1)
+        _put(f.noise_steps, steps.astype(np.int32))
+
+    def _reset_state(self, seeds):
+        m, s = self.model, self.fields.state
+        A = m.arrays
+        _put(s.base_pos, A["base_pos0"])
+        _put(s.base_quat, A["base_quat0"])
+        for name in ("base_vel", "qd", "servo_i", "noise_m", "step", "frozen", "diverged_step"):
+            _put(getattr(s, name), np.zeros(_field_shape(getattr(s, name))))
+        _put(s.q, A["q0"])
+        s.seed.from_numpy(seeds)
+        for name in IO_FIELDS:
+            _put(getattr(self.fields.io, name), np.zeros(_field_shape(getattr(self.fields.io, name))))
+        self.controller.init_state(self._kernel, self.params, self.envs)
+
+    # -- running ---------------------------------------------------------------------------
+    @property
+    def time(self):
+        return self._step * self.dt
+
+    @property
+    def step_count(self):
+        return self._step
+
+    @property
+    def sensor_names(self):
+        return list(self.model.sensor_names)
+
+    @property
+    def motor_names(self):
+        return list(self.model.motor_names)
+
+    def run(self, steps=None, seconds=None, record=DEFAULT_RECORD, record_every: int = 1, progress=None):
+        """Advance all envs by `steps` control steps (or `seconds` of simulated time) and return
+        the recorded channels as a dict of arrays shaped (time, env, ...). A second call continues."""
+        if (steps is None) == (seconds is None):
+            raise ParamError("run: give exactly one of steps= or seconds=")
+        if seconds is not None:
+            if not np.isfinite(seconds) or seconds < 0:
+                raise ParamError(f"run: seconds must be >= 0, got {seconds}")
+            steps = int(round(seconds / self.dt))
+        if not float(steps).is_integer() or steps < 0:
+            raise ParamError(f"run: steps must be a non-negative integer, got {steps}")
+        steps = int(steps)
+        if isinstance(record, str):
+            record = (record,)
+        for g in record:
+            if g not in GROUPS:
+                raise ParamError(f"run: unknown record group '{g}'; allowed: {', '.join(GROUPS)}")
+        if not isinstance(record_every, (int, np.integer)) or record_every < 1:
+            raise ParamError(f"run: record_every must be a positive integer, got {record_every}")
+        k = int(record_every) if record else 0
+        rows, times = [], []
+        done = 0
+        while done < steps:
+            n = min(steps - done, self._slots * k if k else MAX_STEPS_PER_LAUNCH)
+            step0 = self._step
+            self._engine.advance(n, self.substeps, self.dt, step0, k)
+            self._step += n
+            done += n
+            if k:
+                nrec = (step0 + n) // k - step0 // k
+                if nrec:
+                    rows.append(self.fields.io.rec.to_numpy()[:, :nrec])
+                    first = (step0 // k + 1) * k
+                    times.append((first + k * np.arange(nrec)) * self.dt)
+            self._check_divergence()
+            if progress is not None:
+                progress(done, steps)
+        return self._assemble(rows, times, record)
+
+    def _check_divergence(self):
+        frozen = self.fields.state.frozen.to_numpy()
+        if not frozen.any():
+            return
+        at = self.fields.state.diverged_step.to_numpy()
+        for e in np.nonzero(frozen)[0]:
+            if int(e) not in self.diverged:
+                self.diverged[int(e)] = int(at[e])
+                warnings.warn(f"env {e} diverged (non-finite state) at control step {at[e]} "
+                              f"(t = {at[e] * self.dt:.4g} s); it is frozen, the other envs go on",
+                              RuntimeWarning, stacklevel=3)
+
+    def _assemble(self, rows, times, record):
+        out = {}
+        if not record:
+            return out
+        data = np.concatenate(rows, axis=1) if rows else np.zeros((self.envs, 0, self.fields.io.rec.shape[2]))
+        data = np.swapaxes(data, 0, 1)  # time x env x channel
+        out["time"] = np.concatenate(times) if times else np.zeros(0)
+        groups = {"base": [n for n, _ in BASE_CHANNELS], "joints": ["q", "qd"], "sensors": ["x"], "motors": ["y"],
+                  "controller": [n for n, _ in self.controller.record_layout(self.model.ns, self.model.nm)]}
+        want = {n for g in record for n in groups[g]}
+        for name, o, shape in self._layout:
+            if name in want:
+                size = int(np.prod(shape))
+                out[name] = data[:, :, o:o + size].reshape(data.shape[:2] + tuple(shape))
+        return out
+
+    # -- state -----------------------------------------------------------------------------
+    def _state_fields(self):
+        s, io = self.fields.state, self.fields.io
+        d = {name: getattr(s, name) for name in STATE_FIELDS}
+        d.update({"io_" + name: getattr(io, name) for name in IO_FIELDS})
+        d.update({"ctrl_" + k: v for k, v in self.controller.state(self._kernel).items()})
+        return d
+
+    def snapshot(self) -> dict:
+        """The complete state (physics, controller, noise state, RNG seeds, step counter) as numpy arrays."""
+        snap = {name: f.to_numpy() for name, f in self._state_fields().items()}
+        snap["time_step"] = np.array(self._step, dtype=np.int64)
+        return snap
+
+    def restore(self, snap: dict, source: str = "snapshot"):
+        fields = self._state_fields()
+        missing = [k for k in list(fields) + ["time_step"] if k not in snap]
+        if missing:
+            raise SnapshotError(f"{source}: missing field '{missing[0]}'")
+        for name, f in fields.items():
+            a = np.asarray(snap[name])
+            if a.shape != _field_shape(f):
+                raise SnapshotError(f"{source}: field '{name}' has shape {a.shape}; this simulation needs "
+                                    f"{_field_shape(f)}")
+        for name, f in fields.items():
+            f.from_numpy(np.ascontiguousarray(np.asarray(snap[name]).astype(_np_dtype(f))))
+        self._step = int(snap["time_step"])
+        frozen = np.asarray(snap["frozen"])
+        at = np.asarray(snap["diverged_step"])
+        self.diverged = {int(e): int(at[e]) for e in np.nonzero(frozen)[0]}
+
+    def mirror(self, snap: dict, plane: str = "y") -> dict:
+        """The mirror image of a snapshot under the body's mirror map of `plane` ('y': left-right,
+        'x': fore-aft), controller state included."""
+        if plane not in self.model.mirrors:
+            why = self.model.mirror_errors.get(plane, f"the body declares no mirror '{plane}'")
+            raise ParamError(f"mirror: plane '{plane}' is not a symmetry of this batch: {why}")
+        mm = self.model.mirrors[plane]
+        M = MIRROR_DIAG[plane]
+        out = {k: np.array(v, copy=True) for k, v in snap.items()}
+        out["base_pos"] = snap["base_pos"] * M
+        q = snap["base_quat"]
+        out["base_quat"] = np.concatenate([q[:, :1], -q[:, 1:] * M], axis=1)
+        v = snap["base_vel"]
+        out["base_vel"] = np.concatenate([-v[:, :3] * M, v[:, 3:] * M], axis=1)
+        nb = self.model.nb
+        for name in ("q", "qd", "servo_i", "io_target"):
+            a = snap[name]
+            r = a.copy()
+            r[:, mm.body_partner] = mm.joint_sign * a[:, :nb]
+            out[name] = r
+        ns, nm = self.model.ns, self.model.nm
+        for name, n, part, sign in (("noise_m", ns, mm.sensor_partner, mm.sensor_sign),
+                                    ("io_x", ns, mm.sensor_partner, mm.sensor_sign),
+                                    ("io_y", nm, mm.motor_partner, mm.motor_sign)):
+            if n:
+                r = snap[name].copy()
+                r[:, part] = sign * snap[name][:, :n]
+                out[name] = r
+        ctrl = {k[5:]: v for k, v in snap.items() if k.startswith("ctrl_")}
+        for k, v in self.controller.mirror_state(ctrl, mm).items():
+            out["ctrl_" + k] = v
+        return out
+
+    # -- files -----------------------------------------------------------------------------
+    def config(self) -> dict:
+        body = self.body.NAME
+        return dict(body=body, envs=self.envs, controller=self.controller.describe(),
+                    seed=np.asarray(self.seed_arg).tolist(), dt=self.dt, substeps=self.substeps,
+                    user_params=sorted(self._user_params), runtime=runtime.info())
+
+    def save(self, path):
+        """Write config, parameters and the complete state to an .npz file (atomically)."""
+        d = {"config": np.array(json.dumps(self.config()))}
+        d.update({"param/" + k: v for k, v in self.params.items()})
+        d.update({"state/" + k: v for k, v in self.snapshot().items()})
+        atomic_savez(path, d)
+
+    @classmethod
+    def load(cls, path):
+        """Rebuild a Simulation from `save`'s file and restore its state."""
+        path = os.fspath(path)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                d = {k: z[k] for k in z.files}
+        except (OSError, ValueError) as err:
+            raise SnapshotError(f"{path}: not a taichi-so snapshot file ({err})") from None
+        if "config" not in d:
+            raise SnapshotError(f"{path}: missing field 'config'")
+        try:
+            cfg = json.loads(str(d["config"]))
+        except json.JSONDecodeError:
+            raise SnapshotError(f"{path}: field 'config' is not valid JSON") from None
+        ccfg = cfg.get("controller", {})
+        name = ccfg.get("name")
+        if name not in ctl.CONTROLLERS:
+            raise SnapshotError(f"{path}: unknown controller '{name}'")
+        cls_ = ctl.CONTROLLERS[name]
+        kwargs = {k: np.asarray(ccfg[k]) for k in ("C", "h") if k in ccfg}
+        controller = cls_(**kwargs) if kwargs else cls_()
+        params = {k[6:]: v for k, v in d.items() if k.startswith("param/")}
+        sim = cls(cfg["body"], envs=int(cfg["envs"]), seed=np.asarray(cfg["seed"]), controller=controller,
+                  params=params)
+        sim.restore({k[6:]: v for k, v in d.items() if k.startswith("state/")}, source=path)
+        return sim
+
+    def close(self):
+        self.fields.destroy()
+
+
+def atomic_savez(path, arrays: dict):
+    path = os.fspath(path)
+    tmp = path + ".tmp"
+    with open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
+    os.replace(tmp, path)
