@@ -9,7 +9,7 @@ from taichi_so.errors import ParamError
 
 _MODULES = {
     "twowheeled": "twowheeled",
-    "pendulum": "testing", "double_pendulum": "testing", "top": "testing", "sphere": "testing",
+    "pendulum": "testing", "double_pendulum": "testing", "top": "testing", "sphere": "testing", "servo": "testing",
     "tree": "testing", "tree21": "testing",
 }
 

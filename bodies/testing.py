@@ -4,6 +4,7 @@ pendulum         point mass on a massless rod, fixed pivot (small-angle period 2
 double_pendulum  two rods with distributed mass, passive (energy conservation)
 top              free asymmetric rigid body without gravity (angular momentum conservation)
 sphere           a ball resting on the elastic ground (static sinking m g / k)
+servo            one rod driven by a velocity motor, a PD servo or a velocity-controlled servo
 tree             a random tree of n segments with mixed joints and a floating base (ABA check)
 tree21           21 segments, 18 servos, 2 spring whiskers, 10 ground contacts (benchmarks)
 """
@@ -42,8 +43,24 @@ def _sphere(p, b):
     r = p["radius"]
     b.base("ball", mass=p["mass"], inertia=sphere_inertia(p["mass"], r), pos=(0.0, 0.0, r + p["height"]))
     b.sphere_contact("ball", (0, 0, 0), r, Material(p["roughness"], 0.01, p["hardness"], p["elasticity"]))
+    b.rope("ball", (0, 0, 0), (0, 0, 2.0), k=p["rope_k"])
     b.mirror("y")
     b.mirror("x")
+
+
+def _servo(p, b):
+    """One rod on a hinge, driven by the actuator selected by `kind`."""
+    b.base("stand", mass=1.0, inertia=np.eye(3) * 1e-3, floating=False)
+    b.link("arm", "stand", axis=(0, 1, 0), mass=1.0, com=(0.25, 0, 0), inertia=capsule_inertia(1.0, 0.02, 0.5, axis=0),
+           armature=0.0)
+    kind, cap = int(p["kind"]), p["cap"]
+    if kind == 0:
+        b.velocity_motor("arm", scale=p["vmax"], cap=cap, gain=p["gain"])
+    elif kind == 1:
+        b.position_servo("arm", -1.0, 1.0, kp=p["gain"], kd=0.1 * p["gain"], cap=cap)
+    else:
+        b.servo_vel("arm", -1.0, 1.0, power=cap, damp=0.1, vmax=p["vmax"], gain=p["gain"])
+    b.sensor("arm", "joint_angle", "arm")
 
 
 def _tree(p, b):
@@ -132,7 +149,13 @@ BODIES = {
                                "height": Param(0.0, 0.0, 10.0, "initial gap [m]"),
                                "hardness": Param(40.0, 0.1, 1e6, "sphere hardness"),
                                "elasticity": Param(0.5, 0.0, 1.0, "sphere elasticity"),
-                               "roughness": Param(0.8, 0.0, 100.0, "sphere roughness")}, _sphere, "ball on the ground"),
+                               "roughness": Param(0.8, 0.0, 100.0, "sphere roughness"),
+                               "rope_k": Param(0.0, 0.0, 1e12, "stiffness of a zero-length rope from (0, 0, 2) [N/m]")},
+                   _sphere, "ball on the ground"),
+    "servo": _Body("servo", {"kind": Param(0, 0, 2, "0 velocity motor, 1 PD servo, 2 velocity-controlled servo",
+                                           integer=True, shared=True),
+                             "cap": Param(2.0, 1e-3, 1e3, "torque cap [N m]"), "gain": Param(100.0, 0.0, 1e6, "gain"),
+                             "vmax": Param(4.0, 0.0, 1e3, "rate scale [rad/s]")}, _servo, "actuator test rig"),
     "tree": _Body("tree", {"segments": Param(10, 2, 200, "number of segments", integer=True, shared=True),
                            "shape_seed": Param(0, 0, 2 ** 31, "seed of the random shape", integer=True, shared=True),
                            "floating": Param(1, 0, 1, "floating (1) or fixed (0) base", integer=True, shared=True)},

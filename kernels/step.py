@@ -19,7 +19,7 @@ from .sensors import sense
 
 @ti.func
 def non_finite(x):
-    return (x - x) != 0.0
+    return ti.math.isnan(x) or ti.math.isinf(x)
 
 
 @ti.data_oriented

@@ -142,8 +142,8 @@ class SO2(Linear):
     """C = rho * R(alpha) = rho [[cos a, -sin a], [sin a, cos a]]: a fixed rotation in the
     two-dimensional sensor space (two sensors, two motors)."""
     name = "so2"
-    PARAMS = {"rho": Param(1.4, -100.0, 100.0, "stretching factor of C"),
-              "alpha": Param(0.25, -np.pi, np.pi, "rotation angle of C [rad]"),
+    PARAMS = {"rho": Param(1.5, -100.0, 100.0, "stretching factor of C"),
+              "alpha": Param(0.1, -np.pi, np.pi, "rotation angle of C [rad]"),
               "h0": Param(0.0, -100.0, 100.0, "initial bias h (all motors)")}
 
     def initial_C(self, p, envs):

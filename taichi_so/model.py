@@ -321,7 +321,7 @@ def _mirror_map(model: Model, plane: str, pairs, contact_body, source) -> Mirror
     # the pairwise sum trees must map onto themselves
     for b in range(nb):
         cs, n = model.child_start[b], model.child_count[b]
-        if n and not tree_is_mirror_closed([partner[cs + i] - cs for i in range(n)]):
+        if n and not tree_is_mirror_closed([int(partner[cs + i] - model.child_start[partner[b]]) for i in range(n)]):
             fail(f"children of '{names[b]}' are not ordered with mirror partners adjacent")
         cs, n = model.contact_start[b], model.contact_count[b]
         if n and not tree_is_mirror_closed([int(cpart[cs + i] - model.contact_start[partner[b]]) for i in range(n)]):

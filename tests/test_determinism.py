@@ -1,0 +1,88 @@
+"""Bit-exact determinism: across runs, batch sizes, thread counts, launch splits and restores."""
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+
+import taichi_so as ts
+from conftest import env_slice, state_hash
+
+NOISY = {"noise": 0.1, "noise_tau": 0.3, "wheel_size": 1.1}
+
+
+def test_same_seed_gives_identical_state_bytes():
+    a = ts.Simulation("twowheeled", envs=2, seed=7, controller="so2", params=NOISY)
+    b = ts.Simulation("twowheeled", envs=2, seed=7, controller="so2", params=NOISY)
+    a.run(steps=300, record=())
+    b.run(steps=300, record=())
+    assert state_hash(a.snapshot()) == state_hash(b.snapshot())
+    c = ts.Simulation("twowheeled", envs=2, seed=8, controller="so2", params=NOISY)
+    c.run(steps=300, record=())
+    assert state_hash(c.snapshot()) != state_hash(a.snapshot())
+
+
+def test_env_k_identical_in_batch_of_1_and_64():
+    E, k = 64, 37
+    sizes = np.linspace(1.0, 1.2, E)
+    big = ts.Simulation("twowheeled", envs=E, seed=3, controller="so2", params={**NOISY, "wheel_size": sizes})
+    one = ts.Simulation("twowheeled", envs=1, seed=ts.env_seeds(3, E)[k:k + 1], controller="so2",
+                        params={**NOISY, "wheel_size": sizes[k]})
+    rb = big.run(steps=400, record_every=7)
+    ro = one.run(steps=400, record_every=7)
+    assert state_hash(env_slice(big.snapshot(), k)) == state_hash(one.snapshot())
+    assert np.array_equal(rb["base_pos"][:, k], ro["base_pos"][:, 0])
+
+
+SCRIPT = textwrap.dedent("""
+    import hashlib, numpy as np, taichi_so as ts
+    sim = ts.Simulation("twowheeled", envs=64, seed=5, controller="so2",
+                        params={"noise": 0.1, "wheel_size": np.linspace(1.0, 1.2, 64)})
+    sim.run(steps=300, record=())
+    s = sim.snapshot()
+    print("HASH", hashlib.sha256(b"".join(np.ascontiguousarray(s[k]).tobytes() for k in sorted(s))).hexdigest(),
+          ts.info()["threads"])
+""")
+
+
+def test_one_and_two_threads_identical(tmp_path):
+    script = tmp_path / "run.py"
+    script.write_text(SCRIPT)
+    hashes = {}
+    for threads in (1, 2):
+        env = dict(os.environ, TAICHI_SO_THREADS=str(threads))
+        out = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=600)
+        assert out.returncode == 0, out.stderr
+        line = [ln for ln in out.stdout.splitlines() if ln.startswith("HASH")][0]
+        _, h, used = line.split()
+        assert int(used) == threads
+        hashes[threads] = h
+    assert hashes[1] == hashes[2]
+
+
+def test_one_launch_equals_many_launches():
+    a = ts.Simulation("twowheeled", envs=2, seed=1, controller="so2", params=NOISY)
+    b = ts.Simulation("twowheeled", envs=2, seed=1, controller="so2", params=NOISY)
+    ra = a.run(steps=120, record_every=4)
+    rb = [b.run(steps=1, record_every=4) for _ in range(120)]
+    assert state_hash(a.snapshot()) == state_hash(b.snapshot())
+    pos_b = np.concatenate([r["base_pos"] for r in rb])
+    assert np.array_equal(ra["base_pos"], pos_b)
+    assert np.array_equal(ra["time"], np.concatenate([r["time"] for r in rb]))
+
+
+def test_snapshot_restore_run_equals_uninterrupted(tmp_path):
+    a = ts.Simulation("twowheeled", envs=2, seed=2, controller="so2", params=NOISY)
+    a.run(steps=150, record=())
+    snap = a.snapshot()
+    a.save(tmp_path / "mid.npz")
+    full = a.run(steps=150)
+    a.restore(snap)
+    again = a.run(steps=150)
+    b = ts.Simulation.load(tmp_path / "mid.npz")
+    loaded = b.run(steps=150)
+    for k in ("base_pos", "x", "y", "C"):
+        assert np.array_equal(full[k], again[k])
+        assert np.array_equal(full[k], loaded[k])
+    assert state_hash(a.snapshot()) == state_hash(b.snapshot())

@@ -1,0 +1,134 @@
+"""The engine against theory: periods, energy, momentum, contact sinking, servos, and ABA
+against an independent numpy computation."""
+import numpy as np
+import pytest
+
+import taichi_so as ts
+
+G = 9.81
+
+
+def test_pendulum_small_amplitude_period():
+    sim = ts.Simulation("pendulum", controller="constant", params={"angle": 0.05, "length": 1.0})
+    out = sim.run(seconds=20, record=("joints",))
+    q, t = out["q"][:, 0, 0], out["time"]
+    i = np.nonzero((q[:-1] < 0) & (q[1:] >= 0))[0]
+    crossings = t[i] - q[i] * (t[i + 1] - t[i]) / (q[i + 1] - q[i])
+    period = np.diff(crossings).mean()
+    theory = 2 * np.pi * np.sqrt(1.0 / G) * (1 + 0.05 ** 2 / 16)
+    assert len(crossings) >= 8
+    assert abs(period / theory - 1) < 1e-4
+
+
+def test_resting_sphere_sinks_mg_over_k():
+    # sphere plastic(40) on ground plastic(40): k = 100*40*40/80 = 2000 N/m; ODE surface layer 1 mm
+    for mass in (1.0,):
+        sim = ts.Simulation("sphere", controller="constant", params={"mass": mass})
+        out = sim.run(seconds=6, record=("base",))
+        sink = 0.1 - out["base_pos"][-1, 0, 2]
+        assert sink == pytest.approx(mass * G / 2000.0 + 0.001, rel=1e-6)
+        assert np.abs(out["base_vel"][-1, 0]).max() < 1e-6
+
+
+def _energy_drift(substeps):
+    from reference_dynamics import energy
+    sim = ts.Simulation("double_pendulum", controller="constant", params={"substeps": substeps, "dt": 0.01})
+    m = sim.model
+
+    def total():
+        s = sim.snapshot()
+        k, p = energy(m, 0, s["base_pos"][0], s["base_quat"][0], s["base_vel"][0], s["q"][0], s["qd"][0], -G)
+        return k + p
+
+    e0 = total()
+    sim.run(seconds=1.0, record=())
+    return (total() - e0) / abs(e0)
+
+
+def test_double_pendulum_energy_drift_is_first_order():
+    coarse, fine = _energy_drift(10), _energy_drift(100)   # h = 1 ms and 0.1 ms
+    assert abs(coarse) < 0.05
+    ratio = coarse / fine
+    assert 5.0 < ratio < 20.0, (coarse, fine)
+
+
+def _rot(q):
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def _top_drift(substeps):
+    from reference_dynamics import momentum
+    sim = ts.Simulation("top", controller="constant", params={"gravity": 0.0, "substeps": substeps})
+    s = sim.snapshot()
+    w = np.array([0.3, 4.0, 0.2])   # near the unstable middle axis: a tumbling top
+    p0 = s["base_pos"][0]
+    s["base_vel"][0] = np.concatenate([w, -np.cross(w, p0)])
+    sim.restore(s)
+
+    def L():
+        s = sim.snapshot()
+        return momentum(sim.model, 0, s["base_pos"][0], s["base_quat"][0], s["base_vel"][0], s["q"][0], s["qd"][0])
+
+    lin0, ang0 = L()
+    out = sim.run(seconds=5.0, record=("base",))
+    lin1, ang1 = L()
+    assert np.linalg.norm(lin1 - lin0) < 1e-9
+    w_body = [_rot(q).T @ w for q, w in zip(out["base_quat"][:, 0], out["base_angvel"][:, 0])]
+    assert min(wb[1] for wb in w_body) < 0.0   # it really tumbles: the middle axis flips
+    return np.linalg.norm(ang1 - ang0) / np.linalg.norm(ang0)
+
+
+def test_free_asymmetric_top_conserves_angular_momentum():
+    """Torque-free: the angular momentum error of semi-implicit Euler is first order in h."""
+    coarse, fine = _top_drift(10), _top_drift(100)      # h = 1 ms and 0.1 ms
+    assert fine < 5e-4
+    assert 5.0 < coarse / fine < 20.0, (coarse, fine)
+
+
+@pytest.mark.parametrize("floating", [1, 0])
+def test_aba_matches_independent_dynamics(floating):
+    from reference_dynamics import accelerations
+    E = 8
+    sim = ts.Simulation("tree", envs=E, controller="constant",
+                        params={"segments": 10, "floating": floating, "gravity": -G})
+    rng = np.random.default_rng(4)
+    s = sim.snapshot()
+    nb = sim.model.nb
+    q = rng.normal(size=(E, nb)) * 0.7
+    qd = rng.normal(size=(E, nb)) * 2.0
+    q[:, 0] = qd[:, 0] = 0.0
+    quat = rng.normal(size=(E, 4))
+    s["base_quat"] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    s["base_pos"] = rng.normal(size=(E, 3))
+    s["base_vel"] = rng.normal(size=(E, 6)) * (1.0 if floating else 0.0)
+    s["q"], s["qd"] = q, qd
+    sim.restore(s)
+    sim._engine.accelerations(0.0)
+    a0 = sim.fields.scratch.a.to_numpy()[:, 0]
+    qdd = sim.fields.scratch.qdd.to_numpy()
+    for e in range(E):
+        ra0, rqdd = accelerations(sim.model, e, s["base_pos"][e], s["base_quat"][e], s["base_vel"][e], q[e], qd[e],
+                                  np.zeros(nb), -G)
+        scale = max(1.0, np.abs(rqdd).max(), np.abs(ra0).max())
+        assert np.abs(qdd[e, 1:] - rqdd[1:]).max() / scale < 1e-9
+        assert np.abs(a0[e] - ra0).max() / scale < 1e-9
+
+
+@pytest.mark.parametrize("kind,u,target", [(0, 0.5, 2.0), (1, 0.6, 0.6), (2, 0.6, 0.6)])
+def test_servo_reaches_target_within_torque_cap(kind, u, target):
+    """Velocity motor (target rate 4*u), PD servo and velocity-controlled servo (target angle);
+    substeps=1 so that the applied torque is exactly inertia * (qd_{n+1} - qd_n) / h."""
+    cap = 2.0
+    sim = ts.Simulation("servo", controller="constant",
+                        params={"kind": kind, "u": u, "cap": cap, "gravity": 0.0, "substeps": 1, "dt": 0.001})
+    out = sim.run(seconds=6.0, record=("joints",))   # the servo_vel approach is exp(-vmax/2 t)
+    q, qd = out["q"][:, 0, 0], out["qd"][:, 0, 0]
+    inertia = sim.model.arrays["inertia"][0, 1][1, 1] + 1.0 * 0.25 ** 2   # about the hinge
+    torque = inertia * np.diff(np.concatenate([[0.0], qd])) / 0.001
+    assert np.abs(torque).max() <= cap * (1 + 1e-9)
+    assert np.abs(torque).max() > 0.5 * cap       # the cap was actually reached
+    final = qd[-1] if kind == 0 else q[-1]
+    assert final == pytest.approx(target, abs=1e-3)
