@@ -1,0 +1,45 @@
+"""Run logs: the recorded time series of a run plus its full configuration, in one .npz.
+
+Keys: `series/NAME` (time x env x ...) for every recorded channel, `param/NAME` (env,) for
+every resolved parameter, and `config`, a JSON string with body, controller, seed, dt,
+substeps, sensor and motor names, arch, thread count and versions. Written atomically
+(write, then rename); read with allow_pickle=False.
+"""
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+
+from .errors import SnapshotError
+from .simulation import atomic_savez
+
+
+def write_log(path, sim, series: dict, extra: dict | None = None):
+    cfg = sim.config()
+    cfg.update(sensor_names=sim.sensor_names, motor_names=sim.motor_names, segment_names=sim.model.segment_names,
+               diverged={str(k): v for k, v in sim.diverged.items()}, **(extra or {}))
+    d = {"config": np.array(json.dumps(cfg, default=str))}
+    d.update({"series/" + k: v for k, v in series.items()})
+    d.update({"param/" + k: v for k, v in sim.params.items()})
+    atomic_savez(path, d)
+
+
+def read_log(path):
+    """-> (series, params, config); a clear error if the file is not a taichi-so log."""
+    path = os.fspath(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            d = {k: z[k] for k in z.files}
+    except (OSError, ValueError) as err:
+        raise SnapshotError(f"{path}: not a taichi-so log ({err})") from None
+    if "config" not in d:
+        raise SnapshotError(f"{path}: missing field 'config' (not a taichi-so log)")
+    try:
+        cfg = json.loads(str(d["config"]))
+    except json.JSONDecodeError:
+        raise SnapshotError(f"{path}: field 'config' is not valid JSON") from None
+    series = {k[7:]: v for k, v in d.items() if k.startswith("series/")}
+    params = {k[6:]: v for k, v in d.items() if k.startswith("param/")}
+    return series, params, cfg
