@@ -19,12 +19,48 @@ class Group:
         return [k for k in vars(self) if not k.startswith("_")]
 
 
-@ti.data_oriented
-class Fields:
-    def __init__(self, envs, nb, nc, ns, nm, nr, n_rec_slots, n_rec_channels, env_fastest=False, extra=None):
-        self.envs, self.nb, self.nc, self.ns, self.nm, self.nr = envs, nb, nc, ns, nm, nr
-        self.fb = ti.FieldsBuilder()
+class Allocator:
+    """Places fields with a leading env axis into one SNode tree (`finalize` builds it)."""
+
+    def __init__(self, envs, env_fastest=False):
+        self.envs = envs
         self.env_fastest = env_fastest
+        self.fb = ti.FieldsBuilder()
+        self.tree = None
+
+    def shared(self, dtype, n):
+        f = ti.field(dtype)
+        self.fb.dense(ti.i, n).place(f)
+        return f
+
+    def per_env(self, dtype, *dims):
+        f = dtype.field() if hasattr(dtype, "field") else ti.field(dtype)
+        axes = [ti.i, ti.j, ti.k, ti.l][: 1 + len(dims)]
+        if not dims:
+            self.fb.dense(ti.i, self.envs).place(f)
+        elif self.env_fastest:
+            node = self.fb
+            for ax, n in zip(axes[1:], dims):
+                node = node.dense(ax, n)
+            node.dense(ti.i, self.envs).place(f)
+        else:
+            self.fb.dense(ti.i, self.envs).dense(ti.axes(*range(1, 1 + len(dims))), dims).place(f)
+        return f
+
+    def finalize(self):
+        self.tree = self.fb.finalize()
+
+    def destroy(self):
+        if self.tree is not None:
+            self.tree.destroy()
+            self.tree = None
+
+
+@ti.data_oriented
+class Fields(Allocator):
+    def __init__(self, envs, nb, nc, ns, nm, nr, n_rec_slots, n_rec_channels, env_fastest=False, extra=None):
+        super().__init__(envs, env_fastest)
+        self.nb, self.nc, self.ns, self.nm, self.nr = nb, nc, ns, nm, nr
         self.model, self.state, self.io, self.scratch = Group(), Group(), Group(), Group()
         m, s, io, w = self.model, self.state, self.io, self.scratch
         N = lambda n: max(int(n), 1)  # noqa: E731 (a dense of size 0 is not allowed)
@@ -88,30 +124,7 @@ class Fields:
         for name in ("D", "u", "tau", "dimp", "qdd"):
             setattr(w, name, self.per_env(ti.f64, nb_))
         w.wc = self.per_env(sp.vec6, nc_)
+        io.reward = self.per_env(ti.f64)
         if extra is not None:
             extra(self)  # the controller's own state
-        self.tree = self.fb.finalize()
-
-    def shared(self, dtype, n):
-        f = ti.field(dtype)
-        self.fb.dense(ti.i, n).place(f)
-        return f
-
-    def per_env(self, dtype, *dims):
-        f = dtype.field() if hasattr(dtype, "field") else ti.field(dtype)
-        axes = [ti.i, ti.j, ti.k][: 1 + len(dims)]
-        if not dims:
-            self.fb.dense(ti.i, self.envs).place(f)
-        elif self.env_fastest:
-            node = self.fb
-            for ax, n in zip(axes[1:], dims):
-                node = node.dense(ax, n)
-            node.dense(ti.i, self.envs).place(f)
-        else:
-            self.fb.dense(ti.i, self.envs).dense(ti.axes(*range(1, 1 + len(dims))), dims).place(f)
-        return f
-
-    def destroy(self):
-        if self.tree is not None:
-            self.tree.destroy()
-            self.tree = None
+        self.finalize()

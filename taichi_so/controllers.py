@@ -21,6 +21,10 @@ class Controller:
     def make_kernel(self, ns, nm):
         raise NotImplementedError
 
+    def kernel_key(self):
+        """Controllers whose kernels are interchangeable (same class, same fields) share a key."""
+        return type(self.make_kernel(1, 1)).__name__
+
     def init_state(self, kernel, p: dict, envs: int):
         """Fill the kernel's fields from the resolved parameters p (name -> (E,) arrays)."""
 
@@ -94,24 +98,24 @@ class Linear(Controller):
 
     def make_kernel(self, ns, nm):
         from .kernels.controllers import LinearKernel
-        self.ns, self.nm = ns, nm
         return LinearKernel(ns, nm)
 
-    def initial_C(self, p, envs):
-        C = np.zeros((envs, self.nm, self.ns))
-        for i in range(min(self.nm, self.ns)):
+    def initial_C(self, p, envs, nm, ns):
+        C = np.zeros((envs, nm, ns))
+        for i in range(min(nm, ns)):
             C[:, i, i] = p["c"]
         return C
 
     def init_state(self, k, p, envs):
-        C = self.initial_C(p, envs)
+        nm, ns = k.nm, k.ns
+        C = self.initial_C(p, envs, nm, ns)
         if self.C is not None:
-            C = _broadcast(self.C, (envs, self.nm, self.ns), "C")
-        h = np.repeat(p["h0"][:, None], max(self.nm, 1), axis=1)[:, : self.nm]
+            C = _broadcast(self.C, (envs, nm, ns), "C")
+        h = np.repeat(p["h0"][:, None], max(nm, 1), axis=1)[:, :nm]
         if self.h is not None:
-            h = _broadcast(self.h, (envs, self.nm), "h")
-        k.C.from_numpy(_pad(C, (envs, max(self.nm, 1), max(self.ns, 1))))
-        k.h.from_numpy(_pad(h, (envs, max(self.nm, 1))))
+            h = _broadcast(self.h, (envs, nm), "h")
+        k.C.from_numpy(_pad(C, (envs, max(nm, 1), max(ns, 1))))
+        k.h.from_numpy(_pad(h, (envs, max(nm, 1))))
 
     def state(self, k):
         return {"C": k.C, "h": k.h}
@@ -149,10 +153,10 @@ class SO2(Linear):
               "alpha": Param(0.15, -np.pi, np.pi, "rotation angle of C [rad]"),
               "h0": Param(0.2, -100.0, 100.0, "bias h (all motors); > 0 selects the forward circle")}
 
-    def initial_C(self, p, envs):
-        if self.nm != 2 or self.ns != 2:
+    def initial_C(self, p, envs, nm, ns):
+        if nm != 2 or ns != 2:
             raise ParamError(f"controller 'so2' needs 2 sensors and 2 motors, the body has "
-                             f"{self.ns} sensors and {self.nm} motors")
+                             f"{ns} sensors and {nm} motors")
         c, s = np.cos(p["alpha"]), np.sin(p["alpha"])
         return p["rho"][:, None, None] * np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], 1)
 

@@ -82,8 +82,6 @@ def _np_dtype(field):
 class Simulation:
     def __init__(self, body, envs: int = 1, seed=0, controller="fixed", params: dict | None = None):
         from . import bodies as body_registry
-        from .kernels.fields import Fields
-        from .kernels.step import Engine
 
         runtime.ensure_init()
         if not isinstance(envs, (int, np.integer)) or envs < 1:
@@ -109,21 +107,34 @@ class Simulation:
         self.dt = float(self.params["dt"][0])
         self.substeps = int(self.params["substeps"][0])
 
-        self._kernel = self.controller.make_kernel(m.ns, m.nm)
         self._layout = self._record_layout()
-        n_channels = sum(int(np.prod(s)) for _, _, s in self._layout)
-        self._slots = int(max(1, min(512, MAX_RECORD_DOUBLES // max(1, self.envs * n_channels))))
-        self.fields = Fields(self.envs, m.nb, m.nc, m.ns, m.nm, m.nr, self._slots, n_channels,
-                             env_fastest=runtime.info()["arch"] not in ("x64", "arm64"),
-                             extra=self._kernel.allocate)
-        ctrl_offset = 13 + 2 * (m.nb - 1) + m.ns + m.nm  # controller channels follow base, joints, x, y
-        self._engine = Engine(self.fields, self._kernel, m.floating, ctrl_offset)
-        self._upload_model()
+        self._pool = _engine_for(m, self.controller, self.envs, self._layout)
+        self.fields, self._engine, self._kernel = self._pool.fields, self._pool.engine, self._pool.kernel
+        self._slots = self._pool.slots
         self._step = 0
         self.diverged: dict[int, int] = {}
-        self._reset_state(seeds)
+        self._seeds = seeds
+        self._stash = None
+        self._activate()
 
     # -- set-up ----------------------------------------------------------------------------
+    def _activate(self):
+        """Make this simulation's data live in its (shared, compiled) engine; the previous
+        owner's state is stashed to numpy and comes back on its next call."""
+        pool = self._pool
+        if pool.owner is self:
+            return
+        if pool.owner is not None:
+            pool.owner._stash = pool.owner._capture()
+        pool.owner = self
+        self._upload_model()
+        if self._stash is None:
+            self._reset_state(self._seeds)
+        else:
+            self.controller.init_state(self._kernel, self.params, self.envs)
+            self._write_state(self._stash)
+            self._stash = None
+
     def _record_layout(self):
         m = self.model
         nj = m.nb - 1
@@ -200,6 +211,7 @@ class Simulation:
         if not isinstance(record_every, (int, np.integer)) or record_every < 1:
             raise ParamError(f"run: record_every must be a positive integer, got {record_every}")
         k = int(record_every) if record else 0
+        self._activate()
         rows, times = [], []
         done = 0
         while done < steps:
@@ -248,18 +260,26 @@ class Simulation:
         return out
 
     # -- state -----------------------------------------------------------------------------
-    def _state_fields(self):
+    def _state_fields(self):  # noqa: D401 (fields of the engine in use)
         s, io = self.fields.state, self.fields.io
         d = {name: getattr(s, name) for name in STATE_FIELDS}
         d.update({"io_" + name: getattr(io, name) for name in IO_FIELDS})
         d.update({"ctrl_" + k: v for k, v in self.controller.state(self._kernel).items()})
         return d
 
-    def snapshot(self) -> dict:
-        """The complete state (physics, controller, noise state, RNG seeds, step counter) as numpy arrays."""
+    def _capture(self) -> dict:
         snap = {name: f.to_numpy() for name, f in self._state_fields().items()}
         snap["time_step"] = np.array(self._step, dtype=np.int64)
         return snap
+
+    def _write_state(self, snap):
+        for name, f in self._state_fields().items():
+            f.from_numpy(np.ascontiguousarray(np.asarray(snap[name]).astype(_np_dtype(f))))
+
+    def snapshot(self) -> dict:
+        """The complete state (physics, controller, noise state, RNG seeds, step counter) as numpy arrays."""
+        self._activate()
+        return self._capture()
 
     def restore(self, snap: dict, source: str = "snapshot"):
         fields = self._state_fields()
@@ -271,8 +291,8 @@ class Simulation:
             if a.shape != _field_shape(f):
                 raise SnapshotError(f"{source}: field '{name}' has shape {a.shape}; this simulation needs "
                                     f"{_field_shape(f)}")
-        for name, f in fields.items():
-            f.from_numpy(np.ascontiguousarray(np.asarray(snap[name]).astype(_np_dtype(f))))
+        self._activate()
+        self._write_state(snap)
         self._step = int(snap["time_step"])
         frozen = np.asarray(snap["frozen"])
         at = np.asarray(snap["diverged_step"])
@@ -353,8 +373,47 @@ class Simulation:
         sim.restore({k[6:]: v for k, v in d.items() if k.startswith("state/")}, source=path)
         return sim
 
+    def accelerations(self, h: float = 0.0):
+        """Base spatial acceleration at O (E x 6) and joint accelerations (E x NB) of the current
+        state without integrating (h sets the implicit servo terms)."""
+        self._activate()
+        self._engine.accelerations(h)
+        return self.fields.scratch.a.to_numpy()[:, 0], self.fields.scratch.qdd.to_numpy()
+
     def close(self):
-        self.fields.destroy()
+        """Release the compiled engine for reuse (its fields stay allocated in the pool)."""
+        if self._pool.owner is self:
+            self._pool.owner = None
+        self._stash = None
+
+
+class _PooledEngine:
+    def __init__(self, fields, engine, kernel, slots):
+        self.fields, self.engine, self.kernel, self.slots = fields, engine, kernel, slots
+        self.owner = None
+
+
+_POOL: dict = {}
+
+
+def _engine_for(m, controller, envs, layout):
+    """A compiled engine for this batch shape, shared by every Simulation of the same shape in
+    the process: a Taichi kernel bakes its fields' shapes in, so a new engine costs a compile."""
+    from .kernels.fields import Fields
+    from .kernels.step import Engine
+
+    n_channels = sum(int(np.prod(s)) for _, _, s in layout)
+    env_fastest = runtime.info()["arch"] not in ("x64", "arm64")
+    key = (envs, m.nb, m.nc, m.ns, m.nm, m.nr, bool(m.floating), n_channels, controller.kernel_key(), env_fastest)
+    pool = _POOL.get(key)
+    if pool is None:
+        slots = int(max(1, min(512, MAX_RECORD_DOUBLES // max(1, envs * n_channels))))
+        kernel = controller.make_kernel(m.ns, m.nm)
+        fields = Fields(envs, m.nb, m.nc, m.ns, m.nm, m.nr, slots, n_channels, env_fastest=env_fastest,
+                        extra=kernel.allocate)
+        ctrl_offset = 13 + 2 * (m.nb - 1) + m.ns + m.nm  # controller channels follow base, joints, x, y
+        pool = _POOL[key] = _PooledEngine(fields, Engine(fields, kernel, m.floating, ctrl_offset), kernel, slots)
+    return pool
 
 
 def atomic_savez(path, arrays: dict):

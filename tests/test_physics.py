@@ -106,9 +106,7 @@ def test_aba_matches_independent_dynamics(floating):
     s["base_vel"] = rng.normal(size=(E, 6)) * (1.0 if floating else 0.0)
     s["q"], s["qd"] = q, qd
     sim.restore(s)
-    sim._engine.accelerations(0.0)
-    a0 = sim.fields.scratch.a.to_numpy()[:, 0]
-    qdd = sim.fields.scratch.qdd.to_numpy()
+    a0, qdd = sim.accelerations()
     for e in range(E):
         ra0, rqdd = accelerations(sim.model, e, s["base_pos"][e], s["base_quat"][e], s["base_vel"][e], q[e], qd[e],
                                   np.zeros(nb), -G)
