@@ -4,7 +4,8 @@ state mirrors.
 
 Controllers of the engine: "constant" (y = u), "sine" (open loop), "fixed"
 (y = tanh(C x + h) with C = c*I or a given C), "so2" (C = rho*R(alpha), the paper's
-Fig. 4 bottom right). Pass a name or an instance, e.g. Linear(C=..., h=...).
+Fig. 4 bottom right), and the learning controllers "ulr" and "homeokinesis"
+(docs/learning.md, kernels/learning.py). Pass a name or an instance, e.g. Linear(C=..., h=...).
 """
 from __future__ import annotations
 
@@ -25,8 +26,15 @@ class Controller:
         """Controllers whose kernels are interchangeable (same class, same fields) share a key."""
         return type(self.make_kernel(1, 1)).__name__
 
+    def bind(self, model):
+        """Called by the Simulation with its compiled Model before the first init_state."""
+
     def init_state(self, kernel, p: dict, envs: int):
         """Fill the kernel's fields from the resolved parameters p (name -> (E,) arrays)."""
+
+    def set_params(self, kernel, p: dict):
+        """Upload changed parameters p (name -> (E,) arrays) without touching the state.
+        Parameters that only set the initial state take effect at the next reset."""
 
     def state(self, kernel) -> dict:
         """Name -> field of everything that defines the controller's future."""
@@ -68,6 +76,9 @@ class Constant(Controller):
     def init_state(self, k, p, envs):
         k.u.from_numpy(p["u"])
 
+    def set_params(self, k, p):
+        self.init_state(k, p, len(p["u"]))
+
 
 class Sine(Controller):
     name = "sine"
@@ -83,6 +94,9 @@ class Sine(Controller):
         k.amplitude.from_numpy(p["amplitude"])
         k.frequency.from_numpy(p["frequency"])
         k.phase.from_numpy(p["phase"])
+
+    def set_params(self, k, p):
+        self.init_state(k, p, len(p["phase"]))
 
 
 class Linear(Controller):
@@ -161,6 +175,154 @@ class SO2(Linear):
         return p["rho"][:, None, None] * np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], 1)
 
 
+# ---------------------------------------------------------------------------------------------
+# Learning controllers (docs/learning.md; kernels/learning.py; numpy reference in reference.py)
+# ---------------------------------------------------------------------------------------------
+
+LEARNING_PARAMS = {
+    "eps": Param(0.01, 0.0, 100.0, "ε, controller learning rate"),
+    "eps_A": Param(0.1, 0.0, 100.0, "η, forward-model learning rate (Eq. 7)"),
+    "beta": Param(1.5, 0.0, 100.0, "β, sensitivity (ULR only)"),
+    "s4avg": Param(1.0, 1.0, 1e6, "window of the sensor average (1: no smoothing)"),
+    "c_init": Param(1.0, -100.0, 100.0, "initial C = c_init·I (rectangular identity)"),
+    "h_init": Param(0.0, -100.0, 100.0, "initial bias h (all motors)"),
+    "a_init": Param(1.0, -100.0, 100.0, "initial A = a_init·I"),
+    "s_init": Param(0.0, -100.0, 100.0, "initial S = s_init·I"),
+    "learning": Param(1.0, 0.0, 1.0, "0 = off: no parameter update at all", integer=True),
+    "learn_model": Param(1.0, 0.0, 1.0, "0 = freeze the forward model A, S, b", integer=True),
+    "delta_x": Param(0.0, 0.0, 1.0, "ULR δx: 0 = one-step sensor change, 1 = prediction error", integer=True),
+    "warmup": Param(2.0, 0.0, 2.0 ** 31 - 1, "no updates while the call count k < warmup", integer=True),
+    "clip_C": Param(0.0, 0.0, 1e6, "elementwise clipping of ΔC (0 = none; LPZRobots 0.05)"),
+    "clip_h": Param(0.0, 0.0, 1e6, "elementwise clipping of Δh (0 = none; LPZRobots 0.05)"),
+    "clip_model": Param(0.0, 0.0, 1e6, "elementwise clipping of ΔA, ΔS, Δb (0 = none; LPZRobots 0.1)"),
+    "damping": Param(0.0, 0.0, 1e3, "cubic damping of C towards c_native·I (LPZRobots 1e-5)"),
+    "c_native": Param(1.2, -100.0, 100.0, "target of the damping: c_native·I"),
+    "reg": Param(1e-8, 0.0, 1e6, "λ, regularisation of the inverses (homeokinesis)"),
+    "reward_gain": Param(0.0, 0.0, 1e6, "κ, reward guidance (0 = unguided)"),
+    "reward_tau": Param(100.0, 1.0, 1e9, "time constant of the running mean reward r̄ [calls]"),
+    "zeta_max": Param(0.0, 0.0, 1e6, "homeokinesis: clip ζ elementwise to ±zeta_max (0 = off; LPZRobots Sos 1)"),
+}
+LEARNING_INIT_PARAMS = ("c_init", "h_init", "a_init", "s_init")
+LEARNING_STATE = ("C", "h", "A", "S", "b", "xbar", "xbar1", "xbar2", "y1", "xi1", "rbar", "calls")
+
+
+def rect_identity(rows, cols):
+    I = np.zeros((rows, cols))
+    for i in range(min(rows, cols)):
+        I[i, i] = 1.0
+    return I
+
+
+def pair_basis(m, partner=None, sign=None):
+    """(role, partner, sign) arrays of the motor pair basis (kernels/learning.py): role 0 single,
+    1 first of a pair (u_a = x_a + σ x_b), 2 second (u_b = x_a − σ x_b). No map: all singles."""
+    role = np.zeros(m, dtype=np.int32)
+    part = np.arange(m, dtype=np.int32)
+    sgn = np.ones(m)
+    if partner is None:
+        return role, part, sgn
+    partner = np.asarray(partner, dtype=np.int64)
+    sign = np.ones(m) if sign is None else np.asarray(sign, dtype=np.float64)
+    if partner.shape != (m,) or sign.shape != (m,):
+        raise ParamError(f"controller: the motor mirror map must have {m} partners and signs")
+    for i in range(m):
+        p = int(partner[i])
+        if not 0 <= p < m or partner[p] != i or sign[i] not in (1.0, -1.0) or sign[p] != sign[i]:
+            raise ParamError("controller: the motor mirror map must be an involution with equal "
+                             "signs of ±1 on partners")
+        if p != i:
+            role[i] = 1 if i < p else 2
+            part[i] = p
+            sgn[i] = sign[i]
+    return role, part, sgn
+
+
+def mirror_rows_cols(M, prow, srow, pcol, scol):
+    """M'[prow(i), pcol(j)] = srow(i) scol(j) M[i, j] for M of shape (E, r, c)."""
+    out = np.empty_like(M)
+    out[:, prow[:, None], pcol[None, :]] = srow[:, None] * scol[None, :] * M
+    return out
+
+
+class Learning(Controller):
+    """y = tanh(C x̄ + h) with online learning of C, h and a forward model A, S, b
+    (docs/learning.md). The motor pair basis of the homeokinesis solves follows the body's
+    'y' mirror map (set by `bind`; a replay passes `mirror=`)."""
+    rule = "ulr"
+    PARAMS = LEARNING_PARAMS
+    INIT_PARAMS = LEARNING_INIT_PARAMS   # read at k = 0 only
+
+    def __init__(self):
+        self.motor_mirror = None   # (partner, sign) of the motor channels, or None
+
+    def bind(self, model):
+        mm = getattr(model, "mirrors", {}).get("y")
+        self.motor_mirror = None if mm is None else (np.asarray(mm.motor_partner), np.asarray(mm.motor_sign))
+
+    def make_kernel(self, ns, nm):
+        from .kernels.learning import LearningKernel
+        if ns < 1 or nm < 1:
+            raise ParamError(f"controller '{self.name}' needs at least one sensor and one motor, the body "
+                             f"has {ns} sensors and {nm} motors")
+        return LearningKernel(ns, nm, self.rule)
+
+    def kernel_key(self):
+        return f"LearningKernel:{self.rule}"
+
+    def init_state(self, k, p, envs):
+        n, m = k.ns, k.nm
+        c = lambda name: np.asarray(p[name], dtype=np.float64)[:, None, None]  # noqa: E731
+        k.C.from_numpy(c("c_init") * rect_identity(m, n))
+        k.h.from_numpy(np.repeat(np.asarray(p["h_init"], dtype=np.float64)[:, None], m, axis=1))
+        k.A.from_numpy(c("a_init") * rect_identity(n, m))
+        k.S.from_numpy(c("s_init") * rect_identity(n, n))
+        for name, size in (("b", n), ("xbar", n), ("xbar1", n), ("xbar2", n), ("y1", m), ("xi1", n)):
+            getattr(k, name).from_numpy(np.zeros((envs, size)))
+        k.rbar.from_numpy(np.zeros(envs))
+        k.calls.from_numpy(np.zeros(envs, dtype=np.int32))
+        role, part, sgn = pair_basis(m, *(self.motor_mirror or (None, None)))
+        k.pair_role.from_numpy(role)
+        k.pair_partner.from_numpy(part)
+        k.pair_sign.from_numpy(sgn)
+        self.set_params(k, p)
+
+    def set_params(self, k, p):
+        from .kernels.learning import KERNEL_PARAMS
+        for name in KERNEL_PARAMS:
+            getattr(k, "p_" + name).from_numpy(np.ascontiguousarray(p[name], dtype=np.float64))
+
+    def state(self, k):
+        return {name: getattr(k, name) for name in LEARNING_STATE}
+
+    def mirror_state(self, snap, mm):
+        out = dict(snap)
+        sp, ss = np.asarray(mm.sensor_partner), np.asarray(mm.sensor_sign)
+        mp, ms = np.asarray(mm.motor_partner), np.asarray(mm.motor_sign)
+        out["C"] = mirror_rows_cols(snap["C"], mp, ms, sp, ss)
+        out["A"] = mirror_rows_cols(snap["A"], sp, ss, mp, ms)
+        out["S"] = mirror_rows_cols(snap["S"], sp, ss, sp, ss)
+        for name in ("h", "y1"):
+            out[name] = mirror_vector(snap[name], mp, ms)
+        for name in ("b", "xbar", "xbar1", "xbar2", "xi1"):
+            out[name] = mirror_vector(snap[name], sp, ss)
+        return out
+
+    def record_layout(self, ns, nm):
+        return [("C", (nm, ns)), ("h", (nm,)), ("A", (ns, nm))]
+
+
+class ULR(Learning):
+    """Der (2013) Eqs. 8–11: the unified learning rule."""
+    name = "ulr"
+    rule = "ulr"
+
+
+class Homeokinesis(Learning):
+    """Der (2013) Eqs. 12–13: gradient descent on the time-loop error."""
+    name = "homeokinesis"
+    rule = "homeokinesis"
+
+
 def _broadcast(a, shape, name):
     if a.shape == shape[1:]:
         return np.broadcast_to(a, shape).copy()
@@ -175,7 +337,8 @@ def _pad(a, shape):
     return out
 
 
-CONTROLLERS = {"constant": Constant, "sine": Sine, "fixed": Linear, "so2": SO2}
+CONTROLLERS = {"constant": Constant, "sine": Sine, "fixed": Linear, "so2": SO2, "ulr": ULR,
+               "homeokinesis": Homeokinesis}
 
 
 def make(spec) -> Controller:

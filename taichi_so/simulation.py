@@ -104,6 +104,7 @@ class Simulation:
             specs.append(b.spec)
         ground = {k: self.params["ground_" + k] for k in ("hardness", "elasticity", "roughness", "slip")}
         self.model = m = compile_model(self.body.NAME, specs, source, ground)
+        self.controller.bind(m)
         self.dt = float(self.params["dt"][0])
         self.substeps = int(self.params["substeps"][0])
 
@@ -173,6 +174,28 @@ class Simulation:
         for name in IO_FIELDS:
             _put(getattr(self.fields.io, name), np.zeros(_field_shape(getattr(self.fields.io, name))))
         self.controller.init_state(self._kernel, self.params, self.envs)
+
+    def set_params(self, params: dict):
+        """Change run and controller parameters between runs, nothing is reset (the state, the
+        step counter and the controller's learned parameters go on). Values are checked like the
+        constructor's params and merged over the current ones. Body and ground parameters are
+        compiled into the model and cannot change; the controller's initial-state parameters
+        (e.g. c_init) are stored but only act at a reset."""
+        params = dict(params or {})
+        for name in params:
+            if name in self.body.PARAMS or name.startswith("ground_"):
+                raise ParamError(f"set_params: '{name}' is a body parameter; body parameters are fixed "
+                                 f"after construction (make a new Simulation)")
+        tables = [("run", RUN_PARAMS), (f"controller '{self.controller.name}'", self.controller.PARAMS)]
+        current = {k: v for k, v in self.params.items() if k in RUN_PARAMS or k in self.controller.PARAMS}
+        merged = resolve({**current, **params}, tables, self.envs, where="set_params")
+        self.params.update(merged)
+        self._user_params.update({k: np.asarray(merged[k]) for k in params})
+        self.dt = float(self.params["dt"][0])
+        self.substeps = int(self.params["substeps"][0])
+        self._activate()
+        self._upload_model()
+        self.controller.set_params(self._kernel, self.params)
 
     # -- running ---------------------------------------------------------------------------
     @property

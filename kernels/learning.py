@@ -1,0 +1,363 @@
+"""The learning controllers inside the fused kernel: ULR and homeokinesis (docs/learning.md).
+
+    controller    y = tanh(C x̄ + h)            C: m×n, h: m
+    forward model x' = A y + S x + b            A: n×m, S: n×n, b: n
+
+`LearningKernel(ns, nm, rule)` plugs into the engine like the fixed controllers of
+`kernels/controllers.py` (allocate / act / record); `rule` ("ulr" or "homeokinesis") is a
+Python constant, so the rule is chosen by `ti.static` branches at compile time. One call of
+`act` is one controller call k of docs/learning.md: smooth, learn, act, shift.
+
+Everything is per env and lives in per-env fields (state, parameters and scratch); loops over
+channels are runtime loops, no local matrix is used. Every sum over sensor or motor channels
+is `spatial.tree_sum` on a per-env scratch row, so that a mirrored input gives a bitwise
+mirrored output (the model compiler checks that the channel order is mirror-closed).
+
+Homeokinesis solves two m×m SPD systems, (AᵀA + λI) η = Aᵀξ and (CCᵀ + λI) μ = ζ. They are
+solved in the mirror pair basis of the motor channels: for a partner pair (a, b) with sign σ,
+u_a = x_a + σ x_b, u_b = x_a − σ x_b (singles unchanged), i.e. u = T x. With M μ = ζ,
+(T M Tᵀ) w = T ζ and μ = Tᵀ w; T M Tᵀ = (TC)(TC)ᵀ + λ T Tᵀ (T Tᵀ is diagonal: 2 on paired,
+1 on single channels), and likewise T(AᵀA)Tᵀ = (ATᵀ)ᵀ(ATᵀ). In that basis the mirror is a
+diagonal sign matrix D and the system matrix of a mirrored state is exactly D K D, which a
+Cholesky factorisation maps to D L D operation by operation: the solve is bitwise
+mirror-equivariant. The pair structure (pair_role, pair_partner, pair_sign; shared fields)
+is set from Python, from the body's 'y' mirror map (identity basis without one).
+"""
+import taichi as ti
+
+from . import spatial as sp
+
+RULES = ("ulr", "homeokinesis")
+
+# Parameters the kernel reads on every call (per-env f64 fields named p_<name>). The initial
+# state parameters (c_init, h_init, a_init, s_init) are applied by the Python side only.
+KERNEL_PARAMS = ("eps", "eps_A", "beta", "s4avg", "learning", "learn_model", "delta_x", "warmup",
+                 "clip_C", "clip_h", "clip_model", "damping", "c_native", "reg", "reward_gain",
+                 "reward_tau", "zeta_max")
+
+# pair_role values
+SINGLE, PAIR_A, PAIR_B = 0, 1, 2
+
+
+@ti.func
+def clip(d, r):
+    """clip_r: d clipped to [-r, r]; r <= 0 means no clipping."""
+    out = d
+    if r > 0.0:
+        out = ti.min(ti.max(d, -r), r)
+    return out
+
+
+@ti.func
+def reward_weight(r, rbar, kappa):
+    """w = 2 / (1 + exp(-κ (r - r̄))), written overflow-free (exactly 1 for κ = 0)."""
+    u = kappa * (r - rbar)
+    w = 0.0
+    if u >= 0.0:
+        w = 2.0 / (1.0 + ti.exp(-u))
+    else:
+        ex = ti.exp(u)
+        w = 2.0 * ex / (1.0 + ex)
+    return w
+
+
+@ti.data_oriented
+class LearningKernel:
+    def __init__(self, ns, nm, rule):
+        if rule not in RULES:
+            raise ValueError(f"LearningKernel: unknown rule '{rule}'; allowed: {', '.join(RULES)}")
+        self.ns, self.nm, self.rule = int(ns), int(nm), rule
+        self.homeo = rule == "homeokinesis"
+
+    # -- fields ------------------------------------------------------------------------------
+    def allocate(self, f):
+        n, m = max(self.ns, 1), max(self.nm, 1)
+        F = ti.f64
+        # state (docs/learning.md "State")
+        self.C = f.per_env(F, m, n)
+        self.h = f.per_env(F, m)
+        self.A = f.per_env(F, n, m)
+        self.S = f.per_env(F, n, n)
+        self.b = f.per_env(F, n)
+        self.xbar = f.per_env(F, n)
+        self.xbar1 = f.per_env(F, n)
+        self.xbar2 = f.per_env(F, n)
+        self.y1 = f.per_env(F, m)
+        self.xi1 = f.per_env(F, n)
+        self.rbar = f.per_env(F)
+        self.calls = f.per_env(ti.i32)
+        # parameters
+        for name in KERNEL_PARAMS:
+            setattr(self, "p_" + name, f.per_env(F))
+        # mirror pair basis of the motor channels (shared by all envs)
+        self.pair_role = f.shared(ti.i32, m)
+        self.pair_partner = f.shared(ti.i32, m)
+        self.pair_sign = f.shared(F, m)
+        # scratch, sensor-sized
+        self.xn = f.per_env(F, n)     # x̄_k of this call
+        self.xi = f.per_env(F, n)     # ξ
+        self.dx = f.per_env(F, n)     # δx
+        self.dxp = f.per_env(F, n)    # δx₊
+        self.v = f.per_env(F, n)      # Cᵀμ
+        self.bn = f.per_env(F, n)     # tree-sum row over sensors
+        # scratch, motor-sized
+        self.bm = f.per_env(F, m)     # tree-sum row over motors
+        self.gp = f.per_env(F, m)     # g′
+        self.dy = f.per_env(F, m)
+        self.dz = f.per_env(F, m)
+        self.gam = f.per_env(F, m)    # γ
+        self.eta = f.per_env(F, m)
+        self.zeta = f.per_env(F, m)
+        self.mu = f.per_env(F, m)
+        self.rhs = f.per_env(F, m)
+        self.sol = f.per_env(F, m)
+        self.dC = f.per_env(F, m, n)
+        if self.homeo:
+            self.K = f.per_env(F, m, m)    # T M Tᵀ, then its Cholesky factor L (lower)
+            self.TA = f.per_env(F, n, m)   # A Tᵀ
+            self.TC = f.per_env(F, m, n)   # T C
+
+    # -- helpers -----------------------------------------------------------------------------
+    @ti.func
+    def tree_n(self, e):
+        sp.tree_sum(self.bn, e, 0, self.ns)
+        return self.bn[e, 0]
+
+    @ti.func
+    def tree_m(self, e):
+        sp.tree_sum(self.bm, e, 0, self.nm)
+        return self.bm[e, 0]
+
+    @ti.func
+    def pair_transform_rhs(self, e, src: ti.template()):
+        """rhs = T src (motor space)."""
+        for i in range(self.nm):
+            role, p, s = self.pair_role[i], self.pair_partner[i], self.pair_sign[i]
+            if role == PAIR_A:
+                self.rhs[e, i] = src[e, i] + s * src[e, p]
+            elif role == PAIR_B:
+                self.rhs[e, i] = src[e, p] - s * src[e, i]
+            else:
+                self.rhs[e, i] = src[e, i]
+
+    @ti.func
+    def add_reg(self, e, lam):
+        """K += λ T Tᵀ (diagonal: 2 on paired channels, 1 on singles)."""
+        for i in range(self.nm):
+            d = 1.0
+            if self.pair_role[i] != SINGLE:
+                d = 2.0
+            self.K[e, i, i] = self.K[e, i, i] + lam * d
+
+    @ti.func
+    def solve_pair_basis(self, e, out: ti.template()):
+        """Cholesky solve K w = rhs (K lower triangle, overwritten by L), then out = Tᵀ w."""
+        m = ti.static(self.nm)
+        for j in range(m):
+            d = self.K[e, j, j]
+            for k in range(j):
+                d = d - self.K[e, j, k] * self.K[e, j, k]
+            d = ti.sqrt(d)
+            self.K[e, j, j] = d
+            for i in range(j + 1, m):
+                s = self.K[e, i, j]
+                for k in range(j):
+                    s = s - self.K[e, i, k] * self.K[e, j, k]
+                self.K[e, i, j] = s / d
+        for i in range(m):                     # L y = rhs (y in bm)
+            s = self.rhs[e, i]
+            for k in range(i):
+                s = s - self.K[e, i, k] * self.bm[e, k]
+            self.bm[e, i] = s / self.K[e, i, i]
+        for ii in range(m):                    # Lᵀ w = y
+            i = m - 1 - ii
+            s = self.bm[e, i]
+            for k in range(i + 1, m):
+                s = s - self.K[e, k, i] * self.sol[e, k]
+            self.sol[e, i] = s / self.K[e, i, i]
+        for i in range(m):                     # out = Tᵀ w
+            role, p, s = self.pair_role[i], self.pair_partner[i], self.pair_sign[i]
+            if role == PAIR_A:
+                out[e, i] = self.sol[e, i] + self.sol[e, p]
+            elif role == PAIR_B:
+                out[e, i] = s * self.sol[e, p] - s * self.sol[e, i]
+            else:
+                out[e, i] = self.sol[e, i]
+
+    # -- the learning rules ------------------------------------------------------------------
+    @ti.func
+    def ulr(self, e):
+        n, m = ti.static(self.ns, self.nm)
+        if self.p_delta_x[e] == 0.0:
+            for j in range(n):
+                self.dx[e, j] = self.xbar1[e, j] - self.xbar2[e, j]
+                self.dxp[e, j] = self.xn[e, j] - self.xbar1[e, j]
+        else:
+            for j in range(n):
+                self.dx[e, j] = self.xi1[e, j]
+                self.dxp[e, j] = self.xi[e, j]
+        eps, beta = self.p_eps[e], self.p_beta[e]
+        for i in range(m):
+            for j in range(n):
+                self.bn[e, j] = self.A[e, j, i] * self.dxp[e, j]
+            self.dy[e, i] = self.gp[e, i] * self.tree_n(e)          # δy = g′ ⊙ Aᵀδx₊
+            for j in range(n):
+                self.bn[e, j] = self.C[e, i, j] * self.dx[e, j]
+            self.dz[e, i] = self.tree_n(e)                          # δz = C δx
+            self.gam[e, i] = 2.0 * beta * self.dy[e, i] * self.dz[e, i]
+            gy = self.gam[e, i] * self.y1[e, i]
+            for j in range(n):
+                self.dC[e, i, j] = eps * (self.dy[e, i] * self.dx[e, j] - gy * self.xbar1[e, j])
+
+    @ti.func
+    def homeokinesis(self, e):
+        n, m = ti.static(self.ns, self.nm)
+        lam = self.p_reg[e]
+        # η = (AᵀA + λI)⁻¹ Aᵀξ, in the pair basis: TA = A Tᵀ (columns transformed)
+        for j in range(n):
+            for i in range(m):
+                role, p, s = self.pair_role[i], self.pair_partner[i], self.pair_sign[i]
+                if role == PAIR_A:
+                    self.TA[e, j, i] = self.A[e, j, i] + s * self.A[e, j, p]
+                elif role == PAIR_B:
+                    self.TA[e, j, i] = self.A[e, j, p] - s * self.A[e, j, i]
+                else:
+                    self.TA[e, j, i] = self.A[e, j, i]
+        for i in range(m):
+            for k in range(i + 1):
+                for j in range(n):
+                    self.bn[e, j] = self.TA[e, j, i] * self.TA[e, j, k]
+                self.K[e, i, k] = self.tree_n(e)
+            for j in range(n):
+                self.bn[e, j] = self.TA[e, j, i] * self.xi[e, j]
+            self.rhs[e, i] = self.tree_n(e)
+        self.add_reg(e, lam)
+        self.solve_pair_basis(e, self.eta)
+        # ζ = η / g′, optionally clipped
+        zm = self.p_zeta_max[e]
+        for i in range(m):
+            self.zeta[e, i] = clip(self.eta[e, i] / self.gp[e, i], zm)
+        # μ = (CCᵀ + λI)⁻¹ ζ, in the pair basis: TC = T C (rows transformed)
+        for i in range(m):
+            role, p, s = self.pair_role[i], self.pair_partner[i], self.pair_sign[i]
+            for j in range(n):
+                if role == PAIR_A:
+                    self.TC[e, i, j] = self.C[e, i, j] + s * self.C[e, p, j]
+                elif role == PAIR_B:
+                    self.TC[e, i, j] = self.C[e, p, j] - s * self.C[e, i, j]
+                else:
+                    self.TC[e, i, j] = self.C[e, i, j]
+        for i in range(m):
+            for k in range(i + 1):
+                for j in range(n):
+                    self.bn[e, j] = self.TC[e, i, j] * self.TC[e, k, j]
+                self.K[e, i, k] = self.tree_n(e)
+        self.add_reg(e, lam)
+        self.pair_transform_rhs(e, self.zeta)
+        self.solve_pair_basis(e, self.mu)
+        # v = Cᵀμ, γ = 2 μ⊙ζ, ΔC = ε (μ vᵀ − (γ⊙y1) x1ᵀ)
+        for j in range(n):
+            for i in range(m):
+                self.bm[e, i] = self.C[e, i, j] * self.mu[e, i]
+            self.v[e, j] = self.tree_m(e)
+        eps = self.p_eps[e]
+        for i in range(m):
+            self.gam[e, i] = 2.0 * self.mu[e, i] * self.zeta[e, i]
+            gy = self.gam[e, i] * self.y1[e, i]
+            for j in range(n):
+                self.dC[e, i, j] = eps * (self.mu[e, i] * self.v[e, j] - gy * self.xbar1[e, j])
+
+    @ti.func
+    def learn(self, e, r):
+        """Step 2 of docs/learning.md: x0 = xbar2, x1 = xbar1, x2 = xn, y1 = y1."""
+        n, m = ti.static(self.ns, self.nm)
+        # model error ξ = x2 − (A y1 + S x1 + b)
+        for j in range(n):
+            for i in range(m):
+                self.bm[e, i] = self.A[e, j, i] * self.y1[e, i]
+            ay = self.tree_m(e)
+            for k in range(n):
+                self.bn[e, k] = self.S[e, j, k] * self.xbar1[e, k]
+            sx = self.tree_n(e)
+            self.xi[e, j] = self.xn[e, j] - ((ay + sx) + self.b[e, j])
+        # z = C x1 + h, g′ = 1 − tanh²(z)
+        for i in range(m):
+            for j in range(n):
+                self.bn[e, j] = self.C[e, i, j] * self.xbar1[e, j]
+            t = ti.tanh(self.tree_n(e) + self.h[e, i])
+            self.gp[e, i] = 1.0 - t * t
+        if ti.static(self.homeo):
+            self.homeokinesis(e)
+        else:
+            self.ulr(e)
+        # damping, reward weight, clipping; Δh = −ε γ⊙y1
+        damping, cn = self.p_damping[e], self.p_c_native[e]
+        w = reward_weight(r, self.rbar[e], self.p_reward_gain[e])
+        self.rbar[e] = self.rbar[e] + (r - self.rbar[e]) / self.p_reward_tau[e]
+        eps = self.p_eps[e]
+        cC, ch = self.p_clip_C[e], self.p_clip_h[e]
+        for i in range(m):
+            for j in range(n):
+                d = self.dC[e, i, j]
+                if damping > 0.0:
+                    u = -self.C[e, i, j]
+                    if i == j:
+                        u = cn - self.C[e, i, j]
+                    d = d + damping * (u * u * u)
+                self.C[e, i, j] = self.C[e, i, j] + clip(w * d, cC)
+            dh = -eps * self.gam[e, i] * self.y1[e, i]
+            self.h[e, i] = self.h[e, i] + clip(w * dh, ch)
+        # model, Eq. 7
+        if self.p_learn_model[e] != 0.0:
+            eA, cm = self.p_eps_A[e], self.p_clip_model[e]
+            for j in range(n):
+                xij = self.xi[e, j]
+                for i in range(m):
+                    self.A[e, j, i] = self.A[e, j, i] + clip(eA * (xij * self.y1[e, i]), cm)
+                for k in range(n):
+                    self.S[e, j, k] = self.S[e, j, k] + clip(eA * (xij * self.xbar1[e, k]), cm)
+                self.b[e, j] = self.b[e, j] + clip(eA * xij, cm)
+
+    # -- the controller hook -----------------------------------------------------------------
+    @ti.func
+    def act(self, e, step, t, io: ti.template()):
+        n, m = ti.static(self.ns, self.nm)
+        k = self.calls[e]
+        # 1. smooth
+        s4 = self.p_s4avg[e]
+        for j in range(n):
+            x = io.x[e, j]
+            if s4 > 1.0:
+                x = self.xbar[e, j] + (io.x[e, j] - self.xbar[e, j]) / s4
+            self.xn[e, j] = x
+        # 2. learn
+        learned = 0
+        if self.p_learning[e] != 0.0 and ti.cast(k, ti.f64) >= self.p_warmup[e]:
+            learned = 1
+            self.learn(e, io.reward[e])
+        # 3. act
+        for i in range(m):
+            for j in range(n):
+                self.bn[e, j] = self.C[e, i, j] * self.xn[e, j]
+            y = ti.tanh(self.tree_n(e) + self.h[e, i])
+            io.y[e, i] = y
+            self.y1[e, i] = y
+        # 4. shift
+        for j in range(n):
+            self.xbar2[e, j] = self.xbar1[e, j]
+            self.xbar1[e, j] = self.xn[e, j]
+            self.xbar[e, j] = self.xn[e, j]
+            if learned != 0:
+                self.xi1[e, j] = self.xi[e, j]
+        self.calls[e] = k + 1
+
+    @ti.func
+    def record(self, e, rec: ti.template(), slot, offset):
+        n, m = ti.static(self.ns, self.nm)
+        for i in range(m):
+            for j in range(n):
+                rec[e, slot, offset + i * n + j] = self.C[e, i, j]
+            rec[e, slot, offset + m * n + i] = self.h[e, i]
+        for j in range(n):
+            for i in range(m):
+                rec[e, slot, offset + m * n + m + j * m + i] = self.A[e, j, i]

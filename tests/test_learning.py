@@ -1,0 +1,176 @@
+"""The learning controllers in Taichi (kernels/learning.py) against the numpy reference
+(taichi_so/reference.py, docs/learning.md), their exact mirror equivariance, and the
+Simulation API around them (set_params, recorded C/h/A, mirror symmetry with physics).
+
+Every replay batch uses E = 3 envs and a 1024-call chunk, so the shapes (n, m) = (2, 2) and
+(3, 2) compile one replay kernel per rule, shared by the tests below."""
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import taichi_so as ts
+from taichi_so.controllers import LEARNING_PARAMS, mirror_rows_cols, mirror_vector
+from taichi_so.errors import ParamError
+from taichi_so.reference import DEFAULTS, reference_replay
+from conftest import mirror_defect
+
+E = 3
+T_REF = 10_000
+CLIPS = {"clip_C": 0.05, "clip_h": 0.05, "clip_model": 0.1}
+KEYS = ("y", "C", "h", "A", "S", "b", "xbar", "rbar")
+
+
+def _stream(T, n, seed):
+    rng = np.random.default_rng(seed)
+    return 0.5 * rng.standard_normal((T, E, n)), rng.standard_normal((T, E))
+
+
+def _params(rule, T):
+    """env 0: plain; env 1: delta_x = 1 and damping; env 2: smoothing and reward guidance.
+    Learning is off for calls [T/3, T/2) in every env."""
+    learning = np.ones((T, E))
+    learning[T // 3:T // 2] = 0
+    p = {"learning": learning, "eps_A": 0.1, "c_init": 1.1, "h_init": 0.05, "s_init": 0.1,
+         "delta_x": [0, 1, 0], "damping": [0, 1e-3, 0], "s4avg": [1, 1, 3], "reward_gain": [0, 0, 2.0]}
+    if rule == "ulr":
+        p["eps"] = 0.05
+    else:
+        # Homeokinesis on an open-loop random stream is chaotic without these: a 1e-15 change of
+        # the input grows to 1e-11 in the reference itself within 1e4 calls at eps = 0.02.
+        p.update(CLIPS, eps=0.01, zeta_max=1.0)
+    return p
+
+
+def test_parameter_table_matches_the_reference():
+    assert {k: p.default for k, p in LEARNING_PARAMS.items()} == DEFAULTS
+    assert {"ulr", "homeokinesis"} <= set(ts.controller_names())
+
+
+@pytest.mark.parametrize("rule", ["ulr", "homeokinesis"])
+@pytest.mark.parametrize("n, m", [(2, 2), (3, 2)])
+def test_kernel_agrees_with_reference(rule, n, m):
+    x, r = _stream(T_REF, n, seed=10 * n + m)
+    p = _params(rule, T_REF)
+    out = ts.replay(rule, x, p, rewards=r, m=m)
+    ref = reference_replay(rule, x, p, rewards=r, m=m)
+    diffs = {}
+    for key in KEYS:
+        assert out[key].shape == ref[key].shape, key
+        assert np.all(np.isfinite(out[key])), key
+        diffs[key] = float(np.max(np.abs(out[key] - ref[key])) / max(1.0, np.max(np.abs(ref[key]))))
+    print(f"{rule} n={n} m={m}: max relative difference over {T_REF} calls: "
+          + ", ".join(f"{k} {v:.1e}" for k, v in diffs.items()))
+    assert max(diffs.values()) < 1e-12, diffs
+    # the run is not trivial: C moved, and it stood still while learning was off
+    assert np.abs(out["C"][-1] - out["C"][0]).max() > 0.05
+    off = slice(T_REF // 3, T_REF // 2)
+    for key in ("C", "h", "A", "S", "b", "rbar"):
+        assert np.array_equal(out[key][off], np.broadcast_to(out[key][T_REF // 3 - 1], out[key][off].shape)), key
+    assert not np.array_equal(out["C"][T_REF // 2], out["C"][T_REF // 2 - 1])
+
+
+# -- mirror equivariance -----------------------------------------------------------------------
+
+def _mirror_map(n, m, sign):
+    """Channels 0 and 1 swap (sign ±1) for sensors and motors; a third sensor maps to itself
+    with the same sign. sign = +1, n = m = 2 is TWOWHEELED's 'y' mirror."""
+    sp = np.arange(n)
+    sp[:2] = [1, 0]
+    return SimpleNamespace(sensor_partner=sp, sensor_sign=np.full(n, float(sign)),
+                           motor_partner=np.array([1, 0] + list(range(2, m))), motor_sign=np.full(m, float(sign)))
+
+
+def _mirror_out(out, e, mm):
+    """The mirror image of env e's outputs (T, ...)."""
+    sp, ss, mp, ms = mm.sensor_partner, mm.sensor_sign, mm.motor_partner, mm.motor_sign
+    return {"y": mirror_vector(out["y"][:, e], mp, ms), "h": mirror_vector(out["h"][:, e], mp, ms),
+            "C": mirror_rows_cols(out["C"][:, e], mp, ms, sp, ss),
+            "A": mirror_rows_cols(out["A"][:, e], sp, ss, mp, ms),
+            "S": mirror_rows_cols(out["S"][:, e], sp, ss, sp, ss),
+            "b": mirror_vector(out["b"][:, e], sp, ss), "xbar": mirror_vector(out["xbar"][:, e], sp, ss),
+            "rbar": out["rbar"][:, e]}
+
+
+@pytest.mark.parametrize("rule", ["ulr", "homeokinesis"])
+@pytest.mark.parametrize("n, m, sign", [(2, 2, 1.0), (3, 2, -1.0)])
+def test_kernel_is_bitwise_mirror_equivariant(rule, n, m, sign):
+    T = 2000
+    mm = _mirror_map(n, m, sign)
+    x, r = _stream(T, n, seed=7)
+    x[:, 1] = mirror_vector(x[:, 0], mm.sensor_partner, mm.sensor_sign)   # env 1 = mirror image of env 0
+    r[:, 1] = r[:, 0]
+    p = {"eps": 0.05, "delta_x": 1, "damping": 1e-3, "s4avg": 2, "reward_gain": 1.0, "h_init": 0.0}
+    p.update(CLIPS)
+    out = ts.replay(rule, x, p, rewards=r, m=m, mirror=mm)
+    assert np.all(np.isfinite(out["C"]))
+    assert np.abs(out["C"][-1, 0] - out["C"][0, 0]).max() > 0.05
+    mirrored = _mirror_out(out, 0, mm)
+    for key in KEYS:
+        assert np.array_equal(mirrored[key], out[key][:, 1]), (key, np.abs(mirrored[key] - out[key][:, 1]).max())
+    if rule == "homeokinesis":   # the pair basis is needed: plain Cholesky in the motor basis is not exact
+        plain = ts.replay(rule, x, p, rewards=r, m=m)
+        assert not np.array_equal(_mirror_out(plain, 0, mm)["C"], plain["C"][:, 1])
+    # the check is sharp: a 1e-12 change of one sensor value of env 1 breaks it
+    x[50, 1, 0] += 1e-12
+    out = ts.replay(rule, x, p, rewards=r, m=m, mirror=mm)
+    assert not np.array_equal(_mirror_out(out, 0, mm)["C"], out["C"][:, 1])
+
+
+# -- replay API ----------------------------------------------------------------------------------
+
+def test_replay_rejects_bad_input():
+    x, _ = _stream(10, 2, seed=1)
+    with pytest.raises(ParamError, match="'epsilon'"):
+        ts.replay("ulr", x, {"epsilon": 0.1})
+    with pytest.raises(ParamError, match="'eps'"):
+        ts.replay("ulr", x, {"eps": np.ones((4, E))})
+    with pytest.raises(ParamError, match="'eps'"):
+        ts.replay("ulr", x, {"eps": -1.0})
+    with pytest.raises(ParamError, match="rewards"):
+        ts.replay("ulr", x, rewards=np.zeros(10))
+    with pytest.raises(ParamError, match="sensors"):
+        ts.replay("ulr", x[0])
+    with pytest.raises(ParamError, match="output"):
+        ts.replay("ulr", x, outputs=["W"])
+
+
+# -- inside the Simulation ---------------------------------------------------------------------
+
+def test_simulation_learns_stays_symmetric_and_set_params(tmp_path):
+    sim = ts.Simulation("twowheeled", envs=1, controller="homeokinesis",
+                        params=dict(CLIPS, eps=0.1, zeta_max=1.0, h_init=0.2))
+    s = sim.snapshot()
+    s["base_vel"][0] = [0.0, 0.7, 0.0, 1.2, 0.0, -0.1]
+    s["qd"][0, 1:3] = 3.0
+    sim.restore(s)
+    assert mirror_defect(sim.mirror(sim.snapshot()), sim.snapshot()) == 0.0
+    out = sim.run(steps=300)
+    assert out["C"].shape == (300, 1, 2, 2) and out["A"].shape == (300, 1, 2, 2) and out["h"].shape == (300, 1, 2)
+    s = sim.snapshot()
+    assert np.array_equal(out["C"][-1], s["ctrl_C"]) and np.array_equal(out["A"][-1], s["ctrl_A"])
+    assert np.abs(out["C"][-1] - out["C"][0]).max() > 1e-3          # it learned
+    assert mirror_defect(sim.mirror(s), s) == 0.0                   # and stayed exactly symmetric
+    assert s["ctrl_calls"][0] == 300
+
+    sim.set_params({"learning": 0, "noise": 0.05})
+    out = sim.run(steps=50)
+    assert np.array_equal(out["C"], np.broadcast_to(s["ctrl_C"], out["C"].shape))   # frozen, not reset
+    assert sim.snapshot()["ctrl_calls"][0] == 350
+    sim.set_params({"learning": 1})
+    out = sim.run(steps=20)
+    assert not np.array_equal(out["C"][-1], s["ctrl_C"])
+    assert sim.params["noise"][0] == 0.05                           # merged over the current values
+    # save / load: the learned state and the changed parameters come back; the loaded copy
+    # shares the pooled engine (the original's state is stashed and restored)
+    sim.save(tmp_path / "hk.npz")
+    other = ts.Simulation.load(tmp_path / "hk.npz")
+    a, b = sim.run(steps=30), other.run(steps=30)
+    assert np.array_equal(a["C"], b["C"]) and np.array_equal(a["y"], b["y"])
+    assert other.params["noise"][0] == 0.05
+    with pytest.raises(ParamError, match="body parameters are fixed"):
+        sim.set_params({"wheel_size": 1.1})
+    with pytest.raises(ParamError, match="'eps'"):
+        sim.set_params({"eps": -1})
+    with pytest.raises(ParamError, match="unknown parameter 'epsilon'"):
+        sim.set_params({"epsilon": 0.1})
