@@ -8,7 +8,7 @@ from importlib import import_module
 from taichi_so.errors import ParamError
 
 _MODULES = {
-    "twowheeled": "twowheeled",
+    "twowheeled": "twowheeled", "autistic": "autistic",
     "pendulum": "testing", "double_pendulum": "testing", "top": "testing", "sphere": "testing", "servo": "testing",
     "tree": "testing", "tree21": "testing",
 }

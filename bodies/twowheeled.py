@@ -4,7 +4,8 @@ direction x and two sphere wheels on a common axle, each driven by a velocity mo
 Sensors are the wheel rates / motor_speed, motors set the target wheel rate motor_speed*u
 (torque cap motor_force). The wheel radius is 0.25*wheel_size while the trunk keeps its
 radius 0.25, so for wheel_size near 1 the trunk touches the ground when it tilts (the
-paper's Figs. 3 and 7). Left wheel (+y) is channel 0, right wheel (-y) channel 1.
+paper's Figs. 3 and 7). Left wheel (+y) is channel 0, right wheel (-y) channel 1. The reward
+channel (for reward-guided learning) is the trunk's forward speed.
 """
 from taichi_so.builder import Material, capsule_inertia, sphere_inertia
 from taichi_so.params import Param
@@ -54,5 +55,6 @@ def build(p, b):
         b.velocity_motor(name, scale=p["motor_speed"], cap=p["motor_force"], gain=p["motor_gain"])
     for name in ("wheel_left", "wheel_right"):
         b.sensor(name, "joint_rate", name, scale=1.0 / p["motor_speed"])
+    b.reward("body_linvel", "trunk", axis=(1.0, 0.0, 0.0))    # forward speed of the trunk [m/s]
     b.mirror("y", pairs=[("wheel_left", "wheel_right")])
     b.mirror("x")

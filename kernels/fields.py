@@ -58,9 +58,10 @@ class Allocator:
 
 @ti.data_oriented
 class Fields(Allocator):
-    def __init__(self, envs, nb, nc, ns, nm, nr, n_rec_slots, n_rec_channels, env_fastest=False, extra=None):
+    def __init__(self, envs, nb, nc, ns, nm, nr, n_rec_slots, n_rec_channels, env_fastest=False, extra=None,
+                 map_n=0):
         super().__init__(envs, env_fastest)
-        self.nb, self.nc, self.ns, self.nm, self.nr = nb, nc, ns, nm, nr
+        self.nb, self.nc, self.ns, self.nm, self.nr, self.map_n = nb, nc, ns, nm, nr, map_n
         self.model, self.state, self.io, self.scratch = Group(), Group(), Group(), Group()
         m, s, io, w = self.model, self.state, self.io, self.scratch
         N = lambda n: max(int(n), 1)  # noqa: E731 (a dense of size 0 is not allowed)
@@ -90,9 +91,11 @@ class Fields(Allocator):
             setattr(m, name, self.per_env(sp.vec3, nr_))
         for name in ("rope_k", "rope_c", "rope_rest"):
             setattr(m, name, self.per_env(ti.f64, nr_))
-        for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "limit_k", "limit_c"):
+        for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "limit_k", "limit_c",
+                     "map_gain", "map_noise", "reward_scale", "reward_center"):
             setattr(m, name, self.per_env(ti.f64))
         m.noise_steps = self.per_env(ti.i32)
+        m.reward_axis = self.per_env(sp.vec3)
 
         # -- State: the only data that defines the trajectory
         s.base_pos = self.per_env(sp.vec3)
@@ -106,6 +109,7 @@ class Fields(Allocator):
         s.seed = self.per_env(ti.u32)
         s.frozen = self.per_env(ti.i32)
         s.diverged_step = self.per_env(ti.i32)
+        s.world_x = self.per_env(ti.f64, N(map_n))     # the state of a map world
 
         # -- IO: controller input and output, joint targets
         io.x = self.per_env(ti.f64, ns_)

@@ -14,28 +14,43 @@ JOINT_RATE = 1
 BODY_ANGVEL = 2
 BODY_LINVEL = 3
 BODY_LINVEL_WORLD = 4
+MAP = 5
 
 
 @ti.func
-def sensor_value(m: ti.template(), s: ti.template(), w: ti.template(), e, i):
-    kind = m.sensor_kind[i]
-    b = m.sensor_seg[i]
+def channel_value(s: ti.template(), w: ti.template(), e, kind, b, axis, center):
+    """The unscaled value of a sensor-like channel of kind `kind` on segment (or map channel) b."""
     val = 0.0
     if kind == JOINT_ANGLE:
-        val = s.q[e, b] - m.sensor_center[e, i]
+        val = s.q[e, b] - center
     elif kind == JOINT_RATE:
         val = s.qd[e, b]
+    elif kind == MAP:
+        val = s.world_x[e, b]
     else:
         v = w.v[e, b]
         om = sp.top(v)
-        ax = m.sensor_axis[e, i]
+        ax = axis
         if kind != BODY_LINVEL_WORLD:
             ax = w.R[e, b] @ ax
         if kind == BODY_ANGVEL:
             val = om.dot(ax)
         else:
             val = (sp.bottom(v) + om.cross(w.com_w[e, b])).dot(ax)
-    return m.sensor_scale[e, i] * val
+    return val
+
+
+@ti.func
+def sensor_value(m: ti.template(), s: ti.template(), w: ti.template(), e, i):
+    return m.sensor_scale[e, i] * channel_value(s, w, e, m.sensor_kind[i], m.sensor_seg[i], m.sensor_axis[e, i],
+                                                m.sensor_center[e, i])
+
+
+@ti.func
+def sense_reward(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), e,
+                 kind: ti.template(), seg: ti.template()):
+    if ti.static(kind >= 0):
+        io.reward[e] = m.reward_scale[e] * channel_value(s, w, e, kind, seg, m.reward_axis[e], m.reward_center[e])
 
 
 @ti.func

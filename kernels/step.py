@@ -14,7 +14,8 @@ from .aba import articulated_body
 from .forces import external_forces
 from .integrate import integrate
 from .kinematics import forward_kinematics
-from .sensors import sense
+from . import rng
+from .sensors import sense, sense_reward
 
 
 @ti.func
@@ -24,13 +25,15 @@ def non_finite(x):
 
 @ti.data_oriented
 class Engine:
-    def __init__(self, fields, controller, floating: bool, n_rec_base: int):
+    def __init__(self, fields, controller, floating: bool, n_rec_base: int, map_n: int = 0,
+                 reward_kind: int = -1, reward_seg: int = 0):
         self.f = fields
         self.ctrl = controller
         self.floating = bool(floating)
         self.n_rec_base = n_rec_base   # controller channels start here in a record row
         self.m, self.s, self.io, self.w = fields.model, fields.state, fields.io, fields.scratch
         self.envs, self.nb, self.ns, self.nm, self.nr = fields.envs, fields.nb, fields.ns, fields.nm, fields.nr
+        self.map_n, self.reward_kind, self.reward_seg = map_n, reward_kind, reward_seg
 
     @ti.func
     def diverged(self, e, s: ti.template()):
@@ -43,6 +46,8 @@ class Engine:
             bad = bad or non_finite(s.base_vel[e][i])
         for b in range(self.nb):
             bad = bad or non_finite(s.q[e, b]) or non_finite(s.qd[e, b])
+        for i in range(self.map_n):
+            bad = bad or non_finite(s.world_x[e, i])
         return bad
 
     @ti.func
@@ -69,6 +74,15 @@ class Engine:
         self.ctrl.record(e, io.rec, slot, self.n_rec_base)
 
     @ti.func
+    def map_world_step(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), dt):
+        """A map world instead of physics: sense x, act, then x <- gain*y + noise*U(-1, 1)."""
+        sense(m, s, io, w, e, self.ns)
+        self.ctrl.act(e, s.step[e], s.step[e] * dt, io)
+        for i in range(self.map_n):
+            u = rng.uniform(s.seed[e], s.step[e], 1000003 + i)   # a channel apart from the sensor noise
+            s.world_x[e, i] = m.map_gain[e] * io.y[e, i] + m.map_noise[e] * u
+
+    @ti.func
     def advance_env(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(),
                     n_ctrl, n_sub, dt, step0, record_every):
         nb, ns, nm, nr = ti.static(self.nb, self.ns, self.nm, self.nr)
@@ -76,16 +90,20 @@ class Engine:
         slot = 0
         for t in range(n_ctrl):
             if s.frozen[e] == 0:
-                for k in range(n_sub):
-                    forward_kinematics(m, s, w, e, nb)
-                    if k == 0:
-                        sense(m, s, io, w, e, ns)
-                        self.ctrl.act(e, s.step[e], s.step[e] * dt, io)
-                        motor_targets(m, io, e, nm)
-                    external_forces(m, w, e, nb, nr)
-                    joint_torques(m, s, io, w, e, nb, h)
-                    articulated_body(m, w, e, nb, self.floating)
-                    integrate(s, w, e, nb, self.floating, h)
+                if ti.static(self.map_n > 0):
+                    self.map_world_step(e, m, s, io, w, dt)
+                else:
+                    for k in range(n_sub):
+                        forward_kinematics(m, s, w, e, nb)
+                        if k == 0:
+                            sense(m, s, io, w, e, ns)
+                            sense_reward(m, s, io, w, e, self.reward_kind, self.reward_seg)
+                            self.ctrl.act(e, s.step[e], s.step[e] * dt, io)
+                            motor_targets(m, io, e, nm)
+                        external_forces(m, w, e, nb, nr)
+                        joint_torques(m, s, io, w, e, nb, h)
+                        articulated_body(m, w, e, nb, self.floating)
+                        integrate(s, w, e, nb, self.floating, h)
                 s.step[e] = s.step[e] + 1
                 if self.diverged(e, s):
                     s.frozen[e] = 1

@@ -31,6 +31,10 @@ SENSOR_JOINT_RATE = 1    # scale*qd
 SENSOR_BODY_ANGVEL = 2   # scale * (omega . R axis_local), axis in the body frame
 SENSOR_BODY_LINVEL = 3   # scale * (v_com . R axis_local)
 SENSOR_BODY_LINVEL_WORLD = 4  # scale * (v_com . axis_world)
+SENSOR_MAP = 5           # scale * x_i of a map world (the autistic vehicle's wheel rate)
+SENSOR_KINDS = {"joint_angle": SENSOR_JOINT_ANGLE, "joint_rate": SENSOR_JOINT_RATE,
+                "body_angvel": SENSOR_BODY_ANGVEL, "body_linvel": SENSOR_BODY_LINVEL,
+                "body_linvel_world": SENSOR_BODY_LINVEL_WORLD}
 
 
 @dataclass
@@ -114,6 +118,8 @@ class BodySpec:
     mirrors: dict = field(default_factory=dict)      # plane -> list of (a, b) segment pairs
     sensor_names: list = field(default_factory=list)
     motor_names: list = field(default_factory=list)
+    reward: dict | None = None                       # a sensor-like channel the controllers may use
+    map_world: dict | None = None                    # x' = gain*y + noise instead of rigid bodies
 
 
 def _vec(x, n, what):
@@ -245,18 +251,43 @@ class BodyBuilder:
         self.spec.motors.append(i)
         self.spec.motor_names.append(segment)
 
-    def sensor(self, name, kind, segment, scale=1.0, axis=(1, 0, 0), center=0.0):
-        kinds = {"joint_angle": SENSOR_JOINT_ANGLE, "joint_rate": SENSOR_JOINT_RATE,
-                 "body_angvel": SENSOR_BODY_ANGVEL, "body_linvel": SENSOR_BODY_LINVEL,
-                 "body_linvel_world": SENSOR_BODY_LINVEL_WORLD}
-        if kind not in kinds:
-            raise BodyError(f"{self.source}: sensor '{name}': kind must be one of {sorted(kinds)}, got '{kind}'")
+    def _channel(self, what, kind, segment, scale, axis, center):
+        if kind not in SENSOR_KINDS:
+            raise BodyError(f"{self.source}: {what}: kind must be one of {sorted(SENSOR_KINDS)}, got '{kind}'")
         i = self._seg(segment)
-        if kinds[kind] <= SENSOR_JOINT_RATE and i == 0:
-            raise BodyError(f"{self.source}: sensor '{name}': the base has no joint")
-        self.spec.sensors.append(dict(kind=kinds[kind], segment=i, scale=float(scale),
-                                      axis=_vec(axis, 3, f"sensor {name}.axis"), center=float(center)))
+        if SENSOR_KINDS[kind] <= SENSOR_JOINT_RATE and i == 0:
+            raise BodyError(f"{self.source}: {what}: the base has no joint")
+        return dict(kind=SENSOR_KINDS[kind], segment=i, scale=float(scale), axis=_vec(axis, 3, f"{what}.axis"),
+                    center=float(center))
+
+    def sensor(self, name, kind, segment, scale=1.0, axis=(1, 0, 0), center=0.0):
+        """A sensor channel: kind 'joint_angle' (scale*(q - center)), 'joint_rate', 'body_angvel'
+        (about the segment's own `axis`), 'body_linvel' (centre-of-mass velocity along the
+        segment's `axis`) or 'body_linvel_world' (along a world axis)."""
+        self.spec.sensors.append(self._channel(f"sensor '{name}'", kind, segment, scale, axis, center))
         self.spec.sensor_names.append(name)
+
+    def reward(self, kind, segment, scale=1.0, axis=(1, 0, 0), center=0.0):
+        """The body's reward signal (for reward-guided learning), any sensor kind."""
+        if self.spec.reward is not None:
+            raise BodyError(f"{self.source}: a body has at most one reward")
+        self.spec.reward = self._channel("reward", kind, segment, scale, axis, center)
+
+    def map_world(self, n, gain, noise, x0=0.0):
+        """No rigid-body physics: n channels with x_{k+1} = gain*y_k + noise*U(-1, 1), sensed as x
+        and driven by n motors (the paper's sensorimotor loop of the autistic vehicle, Eq. 2).
+        The body still declares a fixed base segment, which is never simulated."""
+        if self.spec.map_world is not None or self.spec.motors or self.spec.sensors:
+            raise BodyError(f"{self.source}: map_world must be the only source of sensors and motors")
+        if n < 1 or noise < 0:
+            raise BodyError(f"{self.source}: map_world needs n >= 1 and noise >= 0")
+        x0 = np.broadcast_to(np.asarray(x0, float), (int(n),)).copy()
+        self.spec.map_world = dict(n=int(n), gain=float(gain), noise=float(noise), x0=x0)
+        for i in range(int(n)):
+            self.spec.sensors.append(dict(kind=SENSOR_MAP, segment=i, scale=1.0, axis=np.zeros(3), center=0.0))
+            self.spec.sensor_names.append(f"x{i}")
+            self.spec.motors.append(-1 - i)
+            self.spec.motor_names.append(f"y{i}")
 
     # -- mirror map --------------------------------------------------------------------
     def mirror(self, plane, pairs=()):

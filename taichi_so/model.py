@@ -74,6 +74,9 @@ class Model:
     sensor_kind: np.ndarray
     sensor_seg: np.ndarray
     rope_seg: np.ndarray
+    map_n: int = 0            # > 0: a map world (no rigid-body physics), see BodyBuilder.map_world
+    reward_kind: int = -1     # sensor kind of the reward channel; -1: the body has no reward
+    reward_seg: int = 0
     # per env (leading axis E)
     arrays: dict = field(default_factory=dict)
     mirrors: dict = field(default_factory=dict)
@@ -122,7 +125,8 @@ def _topology(spec: B.BodySpec):
             tuple(s.limit is not None for s in segs), tuple(c[0] for c in spec.contacts),
             tuple(spec.motors), tuple((d["kind"], d["segment"]) for d in spec.sensors),
             tuple(r["segment"] for r in spec.ropes), spec.floating, tuple(spec.sensor_names),
-            tuple(spec.motor_names))
+            tuple(spec.motor_names), None if spec.reward is None else (spec.reward["kind"], spec.reward["segment"]),
+            None if spec.map_world is None else spec.map_world["n"])
 
 
 def compile_model(name: str, specs: list[B.BodySpec], source: str, ground: dict) -> Model:
@@ -194,6 +198,14 @@ def compile_model(name: str, specs: list[B.BodySpec], source: str, ground: dict)
             kc[e, j] = B.contact_params(s.contacts[i][3], g)
     A["contact_k"], A["contact_c"], A["contact_mu"], A["contact_slip"] = (kc[..., i] for i in range(4))
 
+    mw = s0.map_world
+    stack("map_gain", lambda s: s.map_world["gain"] if mw else 0.0)
+    stack("map_noise", lambda s: s.map_world["noise"] if mw else 0.0)
+    stack("map_x0", lambda s: s.map_world["x0"] if mw else np.zeros(0))
+    rw = s0.reward
+    stack("reward_scale", lambda s: s.reward["scale"] if rw else 0.0)
+    stack("reward_center", lambda s: s.reward["center"] if rw else 0.0)
+    stack("reward_axis", lambda s: s.reward["axis"] if rw else np.zeros(3))
     stack("sensor_scale", lambda s: [d["scale"] for d in s.sensors])
     stack("sensor_axis", lambda s: [d["axis"] for d in s.sensors] or np.zeros((0, 3)))
     stack("sensor_center", lambda s: [d["center"] for d in s.sensors])
@@ -220,6 +232,7 @@ def compile_model(name: str, specs: list[B.BodySpec], source: str, ground: dict)
         sensor_kind=np.array([d["kind"] for d in s0.sensors], np.int32),
         sensor_seg=np.array([d["segment"] for d in s0.sensors], np.int32),
         rope_seg=np.array([r["segment"] for r in s0.ropes], np.int32),
+        map_n=mw["n"] if mw else 0, reward_kind=rw["kind"] if rw else -1, reward_seg=rw["segment"] if rw else 0,
         arrays=A)
     for plane, pairs in s0.mirrors.items():
         try:
@@ -333,6 +346,9 @@ def _mirror_map(model: Model, plane: str, pairs, contact_body, source) -> Mirror
     for i in range(ns):
         kind, b = model.sensor_kind[i], model.sensor_seg[i]
         found = False
+        if kind == B.SENSOR_MAP:   # a map world's only symmetry: x -> -x
+            spart[i], ssign[i] = i, -1.0
+            continue
         for j in range(ns):
             if model.sensor_kind[j] != kind or model.sensor_seg[j] != partner[b]:
                 continue
@@ -357,6 +373,9 @@ def _mirror_map(model: Model, plane: str, pairs, contact_body, source) -> Mirror
     mpart, msign = np.arange(nm, dtype=np.int32), np.ones(nm)
     for i in range(nm):
         b = model.motor_joint[i]
+        if b < 0:
+            mpart[i], msign[i] = i, -1.0
+            continue
         j = np.nonzero(model.motor_joint == partner[b])[0]
         if len(j) != 1:
             fail(f"motor '{model.motor_names[i]}' has no mirror partner")

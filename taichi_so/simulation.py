@@ -34,7 +34,7 @@ BASE_CHANNELS = [("base_pos", 3), ("base_quat", 4), ("base_vel", 3), ("base_angv
 DEFAULT_RECORD = ("base", "sensors", "motors", "controller")
 GROUPS = ("base", "joints", "sensors", "motors", "controller")
 STATE_FIELDS = ("base_pos", "base_quat", "base_vel", "q", "qd", "servo_i", "noise_m", "step", "seed",
-                "frozen", "diverged_step")
+                "frozen", "diverged_step", "world_x")
 IO_FIELDS = ("x", "y", "target")
 MAX_STEPS_PER_LAUNCH = 5000
 MAX_RECORD_DOUBLES = 4_000_000
@@ -169,6 +169,7 @@ class Simulation:
         for name in ("base_vel", "qd", "servo_i", "noise_m", "step", "frozen", "diverged_step"):
             _put(getattr(s, name), np.zeros(_field_shape(getattr(s, name))))
         _put(s.q, A["q0"])
+        _put(s.world_x, A["map_x0"] if m.map_n else np.zeros(_field_shape(s.world_x)))
         s.seed.from_numpy(seeds)
         for name in IO_FIELDS:
             _put(getattr(self.fields.io, name), np.zeros(_field_shape(getattr(self.fields.io, name))))
@@ -319,6 +320,10 @@ class Simulation:
             r[:, mm.body_partner] = mm.joint_sign * a[:, :nb]
             out[name] = r
         ns, nm = self.model.ns, self.model.nm
+        if self.model.map_n:   # a map world's channels are its sensors
+            r = snap["world_x"].copy()
+            r[:, mm.sensor_partner] = mm.sensor_sign * snap["world_x"][:, :ns]
+            out["world_x"] = r
         for name, n, part, sign in (("noise_m", ns, mm.sensor_partner, mm.sensor_sign),
                                     ("io_x", ns, mm.sensor_partner, mm.sensor_sign),
                                     ("io_y", nm, mm.motor_partner, mm.motor_sign)):
@@ -404,15 +409,18 @@ def _engine_for(m, controller, envs, layout):
 
     n_channels = sum(int(np.prod(s)) for _, _, s in layout)
     env_fastest = runtime.info()["arch"] not in ("x64", "arm64")
-    key = (envs, m.nb, m.nc, m.ns, m.nm, m.nr, bool(m.floating), n_channels, controller.kernel_key(), env_fastest)
+    key = (envs, m.nb, m.nc, m.ns, m.nm, m.nr, bool(m.floating), n_channels, controller.kernel_key(), env_fastest,
+           m.map_n, m.reward_kind, m.reward_seg)
     pool = _POOL.get(key)
     if pool is None:
         slots = int(max(1, min(512, MAX_RECORD_DOUBLES // max(1, envs * n_channels))))
         kernel = controller.make_kernel(m.ns, m.nm)
         fields = Fields(envs, m.nb, m.nc, m.ns, m.nm, m.nr, slots, n_channels, env_fastest=env_fastest,
-                        extra=kernel.allocate)
+                        extra=kernel.allocate, map_n=m.map_n)
         ctrl_offset = 13 + 2 * (m.nb - 1) + m.ns + m.nm  # controller channels follow base, joints, x, y
-        pool = _POOL[key] = _PooledEngine(fields, Engine(fields, kernel, m.floating, ctrl_offset), kernel, slots)
+        engine = Engine(fields, kernel, m.floating, ctrl_offset, map_n=m.map_n, reward_kind=m.reward_kind,
+                        reward_seg=m.reward_seg)
+        pool = _POOL[key] = _PooledEngine(fields, engine, kernel, slots)
     return pool
 
 
