@@ -6,6 +6,13 @@ Sensors are the wheel rates / motor_speed, motors set the target wheel rate moto
 radius 0.25, so for wheel_size near 1 the trunk touches the ground when it tilts (the
 paper's Figs. 3 and 7). Left wheel (+y) is channel 0, right wheel (-y) channel 1. The reward
 channel (for reward-guided learning) is the trunk's forward speed.
+
+Fore-aft asymmetry. The paper's "1.5:1.75" (Fig. 7, right) is not in LPZRobots' sources
+(robots_spec.md section 5.4). This project reads it as the ratio of the trunk's extents in
+front of and behind the axle (tip to axle : axle to tip = 1.5 : 1.75), i.e. the axle sits
+0.5*(1 - rho)/(1 + rho) = 3.8 cm ahead of the trunk centre for rho = 1.5/1.75; set it with
+fore_aft_ratio (or directly with wheel_offset). Ground hardness and elasticity are the run
+parameters ground_hardness and ground_elasticity (LPZRobots' substance formulas).
 """
 from taichi_so.builder import Material, capsule_inertia, sphere_inertia
 from taichi_so.params import Param
@@ -16,6 +23,8 @@ DOC = __doc__
 PARAMS = {
     "wheel_size": Param(1.0, 0.5, 3.0, "wheel radius = 0.25*wheel_size [m]"),
     "wheel_offset": Param(0.0, -0.5, 0.5, "fore-aft position of the axle on the trunk (+ = forward) [m]"),
+    "fore_aft_ratio": Param(1.0, 0.1, 10.0, "front : back extent of the trunk about the axle; the paper's "
+                                            "'1.5:1.75' is 1.5/1.75 (moves the axle, adds to wheel_offset)"),
     "mass_factor": Param(1.0, 0.01, 100.0, "scales trunk (4 kg) and wheel (0.2 kg) masses"),
     "motor_speed": Param(12.0, 0.1, 1000.0, "wheel rate at u = 1 [rad/s]; sensors are rates / motor_speed"),
     "motor_force": Param(5.0, 0.0, 1000.0, "motor torque cap [N m]"),
@@ -38,6 +47,9 @@ def build(p, b):
     import numpy as np
 
     r_w = 0.25 * p["wheel_size"]
+    half_length = TRUNK_CYLINDER / 2 + TRUNK_RADIUS                 # 0.5: trunk centre to tip
+    rho = p["fore_aft_ratio"]                                        # (L/2 - o) / (L/2 + o) = rho
+    offset = p["wheel_offset"] + half_length * (1.0 - rho) / (1.0 + rho)
     m_trunk, m_wheel = 4.0 * p["mass_factor"], 0.2 * p["mass_factor"]
     c, s = np.cos(p["start_heading"]), np.sin(p["start_heading"])
     yaw = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -46,7 +58,7 @@ def build(p, b):
     rubber = Material(p["wheel_roughness"], p["wheel_slip"], p["wheel_hardness"], p["wheel_elasticity"])
     for name, side in (("wheel_left", 1.0), ("wheel_right", -1.0)):
         b.link(name, "trunk", joint="revolute", axis=(0.0, 1.0, 0.0),
-               anchor=(p["wheel_offset"], side * TRACK_HALF, 0.0), mass=m_wheel,
+               anchor=(offset, side * TRACK_HALF, 0.0), mass=m_wheel,
                inertia=sphere_inertia(m_wheel, r_w), armature=0.0)
         b.sphere_contact(name, (0.0, 0.0, 0.0), r_w, rubber)
     half = TRUNK_CYLINDER / 2

@@ -385,6 +385,20 @@ class Simulation:
         self._engine.accelerations(h)
         return self.fields.scratch.a.to_numpy()[:, 0], self.fields.scratch.qdd.to_numpy()
 
+    def body_poses(self):
+        """World rotation (E x NB x 3 x 3) and origin (E x NB x 3) of every segment now."""
+        self.accelerations(0.0)
+        return self.fields.scratch.R.to_numpy(), self.fields.scratch.p.to_numpy()
+
+    def contact_points(self):
+        """World centres (E x NC x 3) and radii (E x NC) of the contact spheres now."""
+        R, p = self.body_poses()
+        m = self.model
+        body = np.repeat(np.arange(m.nb), m.contact_count)
+        pos = m.arrays["contact_pos"]
+        centres = p[:, body] + np.einsum("ecnd,ecd->ecn", R[:, body], pos) if m.nc else np.zeros((self.envs, 0, 3))
+        return centres, m.arrays["contact_radius"]
+
     def close(self):
         """Release the compiled engine for reuse (its fields stay allocated in the pool)."""
         if self._pool.owner is self:
