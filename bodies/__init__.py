@@ -8,7 +8,7 @@ from importlib import import_module
 from taichi_so.errors import ParamError
 
 _MODULES = {
-    "twowheeled": "twowheeled", "autistic": "autistic",
+    "twowheeled": "twowheeled", "autistic": "autistic", "rail_wheel": "rail_wheel", "chain": "chain",
     "pendulum": "testing", "double_pendulum": "testing", "top": "testing", "sphere": "testing", "servo": "testing",
     "tree": "testing", "tree21": "testing",
 }
