@@ -21,7 +21,7 @@ import numpy as np
 
 import taichi_so as ts
 
-OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "out")
+OUT = os.path.join("figures", "out")   # relative to the working directory
 
 
 def root(f, lo, hi, iters=200):

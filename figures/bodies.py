@@ -12,8 +12,9 @@ import os
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.plots import draw_body as draw
 
-OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "out")
+OUT = os.path.join("figures", "out")
 SHOW = {  # body -> (controller, params) for the animation
     "rail_wheel": ("fixed", {"c": 1.3, "noise": 0.1, "noise_seconds": 0.5}),
     "twowheeled": ("so2", {}),
@@ -21,26 +22,6 @@ SHOW = {  # body -> (controller, params) for the animation
     "humanoid": ("fixed", {"c": -1.2, "noise": 0.05, "noise_seconds": 0.5}),
     "hexapod": ("sine", {"amplitude": 0.8, "frequency": 1.0, "phase": 1.0}),
 }
-
-
-def draw(ax, sim, title):
-    R, p = sim.body_poses()
-    centres, radii = sim.contact_points()
-    par = sim.model.parent
-    p, c, r = p[0], centres[0], radii[0]
-    ax.cla()
-    for b in range(1, len(par)):
-        a = p[par[b]]
-        ax.plot([a[0], p[b][0]], [a[1], p[b][1]], [a[2], p[b][2]], "-", color="tab:blue", lw=2)
-    ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=10, color="k")
-    if len(c):
-        ax.scatter(c[:, 0], c[:, 1], c[:, 2], s=20 + 3000 * r ** 2, facecolors="none", edgecolors="tab:orange")
-    allp = np.concatenate([p, c]) if len(c) else p
-    mid, span = allp.mean(0), max(0.6, np.ptp(allp, axis=0).max()) / 2 + 0.1
-    ax.set(xlim=(mid[0] - span, mid[0] + span), ylim=(mid[1] - span, mid[1] + span), zlim=(0, 2 * span),
-           xlabel="x", ylabel="y", zlabel="z", title=title)
-    xx, yy = np.meshgrid(np.linspace(mid[0] - span, mid[0] + span, 2), np.linspace(mid[1] - span, mid[1] + span, 2))
-    ax.plot_surface(xx, yy, 0 * xx, alpha=0.15, color="gray")
 
 
 def gallery(names, seconds, frames, out):

@@ -1,7 +1,12 @@
-"""Command line: `taichi-so run BODY ...` runs a batch and writes a log and plots.
+"""Command line.
 
     taichi-so run twowheeled                       # SO(2) controller: the robot drives a circle
     taichi-so run twowheeled --seconds 300 --envs 16 --set wheel_size=1.0:1.2:16 --out runs/sweep
+    taichi-so run --resume runs/long               # continue an interrupted run, bitwise identical
+    taichi-so run twowheeled --from runs/long/final_state.npz --seconds 60 --out runs/replay
+    taichi-so sweep twowheeled --grid wheel_size=1.0:1.2:21 --seeds 16 --out runs/wheels
+    taichi-so figure --list | taichi-so figure NAME [--smoke]
+    taichi-so animate runs/long/run.npz            # GIF (or .mp4 with --out x.mp4) of the run
     taichi-so bodies | controllers | params BODY [--controller NAME]
 
 Every bad argument is reported in one line naming it.
@@ -9,6 +14,7 @@ Every bad argument is reported in one line naming it.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -63,29 +69,166 @@ class Progress:
             self.stream.flush()
 
 
+RECORD = ("base", "joints", "sensors", "motors", "controller")
+
+
+def _save_checkpoint(out_dir, sim, series, meta):
+    from .logs import write_log
+    sim.save(os.path.join(out_dir, "checkpoint.npz"))
+    write_log(os.path.join(out_dir, "run.partial.npz"), sim, series, extra=meta)
+
+
+def _concat(parts):
+    keys = parts[0].keys() if parts else []
+    return {k: np.concatenate([p[k] for p in parts]) for k in keys}
+
+
 def cmd_run(args):
     from . import Simulation, init
-    from .logs import write_log
+    from .logs import read_log, write_log
     from .plots import plot_run
 
     init(threads=args.threads)
-    sets = {**RUN_DEFAULTS, **parse_sets(args.set, args.envs)}
-    controller = args.controller or DEFAULT_CONTROLLER.get(args.body, "fixed")
-    sim = Simulation(args.body, envs=args.envs, seed=args.seed, controller=controller, params=sets)
-    steps = args.steps if args.steps is not None else int(round(args.seconds / sim.dt))
-    print(f"taichi-so: {args.body}, controller {controller}, {args.envs} env(s), {steps} control steps "
-          f"({steps * sim.dt:g} s simulated) -> {args.out}", file=sys.stderr)
+    parts, done = [], 0
+    if args.resume:
+        out_dir = args.resume
+        ck = os.path.join(out_dir, "checkpoint.npz")
+        if not os.path.exists(ck):
+            raise SystemExit(f"taichi-so: --resume {out_dir}: no checkpoint.npz there")
+        sim = Simulation.load(ck)
+        series, _, cfg = read_log(os.path.join(out_dir, "run.partial.npz"))
+        steps, record_every, done = int(cfg["target_steps"]), int(cfg["record_every"]), int(cfg["done_steps"])
+        checkpoint_steps, command = int(cfg["checkpoint_steps"]), cfg.get("command")
+        parts = [series] if series else []
+        body = cfg["body"]
+    else:
+        if not args.body and not args.from_:
+            raise SystemExit("taichi-so: run needs BODY (or --resume DIR / --from SNAPSHOT)")
+        out_dir, record_every, command = args.out, args.record_every, sys.argv
+        if args.from_:
+            sim = Simulation.load(args.from_)
+            if args.set:
+                sim.set_params(parse_sets(args.set, sim.envs))
+            body = sim.model.name
+        else:
+            sets = {**RUN_DEFAULTS, **parse_sets(args.set, args.envs)}
+            controller = args.controller or DEFAULT_CONTROLLER.get(args.body, "fixed")
+            sim = Simulation(args.body, envs=args.envs, seed=args.seed, controller=controller, params=sets)
+            body = args.body
+        steps = args.steps if args.steps is not None else int(round(args.seconds / sim.dt))
+        every = args.checkpoint_every if args.checkpoint_every is not None else max(10.0, steps * sim.dt / 10)
+        checkpoint_steps = max(record_every, int(round(every / sim.dt)) // record_every * record_every)
+    os.makedirs(out_dir, exist_ok=True)
+    print(f"taichi-so: {body}, controller {sim.controller.name}, {sim.envs} env(s), {steps - done} control "
+          f"steps to go ({(steps - done) * sim.dt:g} s simulated) -> {out_dir}", file=sys.stderr)
+    meta = dict(target_steps=steps, record_every=record_every, checkpoint_steps=checkpoint_steps, command=command)
+    progress = Progress(sim)
     t0 = time.perf_counter()
-    out = sim.run(steps=steps, record_every=args.record_every, progress=Progress(sim))
+    try:
+        while done < steps:
+            n = min(checkpoint_steps, steps - done)
+            parts.append(sim.run(steps=n, record=RECORD, record_every=record_every,
+                                 progress=lambda d, t, base=done: progress(base + d, steps)))
+            done += n
+            if done < steps:
+                _save_checkpoint(out_dir, sim, _concat(parts), {**meta, "done_steps": done})
+    except KeyboardInterrupt:
+        print(f"\ntaichi-so: interrupted; resume with: taichi-so run --resume {out_dir}", file=sys.stderr)
+        return 130
     wall = time.perf_counter() - t0
-    os.makedirs(args.out, exist_ok=True)
-    log = os.path.join(args.out, "run.npz")
-    write_log(log, sim, out, extra={"wall_seconds": wall, "command": sys.argv})
-    sim.save(os.path.join(args.out, "final_state.npz"))
-    png = plot_run(out, sim, os.path.join(args.out, "trajectory.png"))
+    series = _concat(parts)
+    log = os.path.join(out_dir, "run.npz")
+    write_log(log, sim, series, extra={**meta, "done_steps": done, "wall_seconds": wall})
+    sim.save(os.path.join(out_dir, "final_state.npz"))
+    for name in ("checkpoint.npz", "run.partial.npz"):
+        if os.path.exists(os.path.join(out_dir, name)):
+            os.remove(os.path.join(out_dir, name))
+    png = plot_run(series, sim, os.path.join(out_dir, "trajectory.png"))
     print(f"taichi-so: wrote {log}, {png} and final_state.npz ({wall:.1f} s wall)", file=sys.stderr)
     if sim.diverged:
         print(f"taichi-so: diverged envs (env: step): {sim.diverged}", file=sys.stderr)
+    return 0
+
+
+def grid_values(items, seeds):
+    """--grid name=a:b:n ... -> per-env parameter arrays over the cartesian product, times seeds."""
+    axes = []
+    for item in items:
+        if "=" not in item or item.count(":") != 2:
+            raise SystemExit(f"taichi-so: --grid {item}: expected name=a:b:n")
+        name, spec = item.split("=", 1)
+        try:
+            a, b, n = spec.split(":")
+            axes.append((name.strip(), np.linspace(float(a), float(b), int(n))))
+        except ValueError:
+            raise SystemExit(f"taichi-so: --grid {item}: a and b must be numbers and n an integer") from None
+    mesh = np.meshgrid(*[v for _, v in axes], indexing="ij")
+    values = {name: np.repeat(m.ravel(), seeds) for (name, _), m in zip(axes, mesh)}
+    return values, [n for n, _ in axes], int(np.prod([len(v) for _, v in axes]))
+
+
+def cmd_sweep(args):
+    from . import Simulation, init, metrics
+    from .plots import plot_sweep
+
+    init(threads=args.threads)
+    grid, names, cells = grid_values(args.grid, args.seeds)
+    envs = cells * args.seeds
+    sets = {**RUN_DEFAULTS, **parse_sets(args.set, envs), **grid}
+    controller = args.controller or DEFAULT_CONTROLLER.get(args.body, "fixed")
+    sim = Simulation(args.body, envs=envs, seed=args.seed, controller=controller, params=sets)
+    steps = int(round(args.seconds / sim.dt))
+    print(f"taichi-so: sweep {args.body} over {' x '.join(names)}: {cells} cells x {args.seeds} seeds = {envs} envs",
+          file=sys.stderr)
+    out = sim.run(steps=steps, record=("base", "sensors", "controller"), record_every=args.record_every,
+                  progress=Progress(sim))
+    half = out["time"].shape[0] // 2
+    dt = sim.dt * args.record_every
+    labels, m = metrics.classify(out["base_pos"][half:, :, :2], out["x"][half:], dt)
+    rows = []
+    for e in range(envs):
+        row = {n: float(grid[n][e]) for n in names}
+        row.update(env=e, seed_index=e % args.seeds, pattern=labels[e], speed=float(m["speed"][e]),
+                   recurrence=float(m["recurrence"][e]), periodicity=float(m["periodicity"][e]),
+                   period_s=float(m["period"][e]), extent=float(metrics.extent(out["base_pos"][half:, e:e + 1, :2])[0]))
+        if "C" in out and out["C"].shape[-2:] == (2, 2):
+            row["so2_index"] = float(metrics.so2_index(out["C"][half:, e:e + 1])[0])
+        rows.append(row)
+    os.makedirs(args.out, exist_ok=True)
+    summary = dict(body=args.body, controller=controller, grid={n: sorted(set(map(float, grid[n]))) for n in names},
+                   seeds=args.seeds, seconds=args.seconds, envs=rows, diverged=sim.diverged)
+    path = os.path.join(args.out, "summary.json")
+    with open(path + ".tmp", "w") as fh:
+        json.dump(summary, fh, indent=1)
+    os.replace(path + ".tmp", path)
+    png = plot_sweep(summary, names, os.path.join(args.out, "summary.png"))
+    sim.save(os.path.join(args.out, "final_state.npz"))
+    print(f"taichi-so: wrote {path} and {png}", file=sys.stderr)
+    return 0
+
+
+def cmd_figure(args):
+    from . import figures
+
+    if args.list or not args.name:
+        for name in figures.names():
+            print(f"{name:<24} {figures.summary(name)}")
+        return 0
+    try:
+        mod = figures.load(args.name)
+    except ValueError as err:
+        raise SystemExit(f"taichi-so: {err}") from None
+    mod.main((["--smoke"] if args.smoke else []) + (["--out", args.out] if args.out else []))
+    return 0
+
+
+def cmd_animate(args):
+    from . import init
+    from .plots import animate_log
+
+    init(threads=args.threads)
+    path = animate_log(args.log, args.out, frames=args.frames, env=args.env)
+    print(f"taichi-so: wrote {path}", file=sys.stderr)
     return 0
 
 
@@ -137,8 +280,9 @@ def build_parser():
     r = sub.add_parser("run", help="run a batch of robots and write a log and plots",
                        description="Run BODY for --seconds (or --steps) and write run.npz (time series and full "
                                    "configuration), final_state.npz (a snapshot to restart from) and trajectory.png "
-                                   "into --out.")
-    r.add_argument("body", help="body name (see 'taichi-so bodies')")
+                                   "into --out. Checkpoints are written on the way; an interrupted run continues "
+                                   "with --resume DIR, bitwise as if never interrupted.")
+    r.add_argument("body", nargs="?", help="body name (see 'taichi-so bodies')")
     r.add_argument("--controller", help="controller name (see 'taichi-so controllers'); twowheeled: so2")
     r.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="body, run or controller parameter; VALUE is a number, a list a,b,c or a:b:n (one per env). "
@@ -150,8 +294,41 @@ def build_parser():
     r.add_argument("--seed", type=int, default=0, help="RNG seed (default 0)")
     r.add_argument("--threads", type=positive_int, default=None, help="CPU threads (default: all cores)")
     r.add_argument("--record-every", type=positive_int, default=1, help="record every k-th control step")
+    r.add_argument("--checkpoint-every", type=non_negative_float, default=None,
+                   help="simulated seconds between checkpoints (default: a tenth of the run, at least 10 s)")
     r.add_argument("--out", default="out", help="output directory (default ./out)")
+    r.add_argument("--from", dest="from_", metavar="SNAPSHOT",
+                   help="start from a saved state (final_state.npz or Simulation.save); --set then changes "
+                        "run and controller parameters")
+    r.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR")
     r.set_defaults(func=cmd_run)
+    sw = sub.add_parser("sweep", help="run a parameter grid x seeds in one batch and summarise the behaviour",
+                        description="One batch runs every cell of the grid with --seeds noise seeds; writes "
+                                    "summary.json (per env: grid values, pattern label, metrics) and summary.png.")
+    sw.add_argument("body")
+    sw.add_argument("--grid", action="append", required=True, metavar="NAME=A:B:N", help="a grid axis (repeatable)")
+    sw.add_argument("--seeds", type=positive_int, default=4, help="noise seeds per grid cell (default 4)")
+    sw.add_argument("--controller")
+    sw.add_argument("--set", action="append", metavar="NAME=VALUE", help="other parameters, as for run")
+    sw.add_argument("--seconds", type=non_negative_float, default=120.0)
+    sw.add_argument("--record-every", type=positive_int, default=10)
+    sw.add_argument("--seed", type=int, default=0)
+    sw.add_argument("--threads", type=positive_int, default=None)
+    sw.add_argument("--out", default="out/sweep")
+    sw.set_defaults(func=cmd_sweep)
+    fg = sub.add_parser("figure", help="run a figure script (see --list)")
+    fg.add_argument("name", nargs="?")
+    fg.add_argument("--list", action="store_true", help="list the figure scripts")
+    fg.add_argument("--smoke", action="store_true", help="a few seconds, small batches")
+    fg.add_argument("--out", help="output directory (default figures/out)")
+    fg.set_defaults(func=cmd_figure)
+    an = sub.add_parser("animate", help="write a GIF (or MP4) of a run log: 3-D body and its trace")
+    an.add_argument("log", help="a run.npz written by taichi-so run")
+    an.add_argument("--out", help="output file (default: next to the log, .gif; .mp4 needs ffmpeg)")
+    an.add_argument("--frames", type=positive_int, default=100)
+    an.add_argument("--env", type=int, default=0)
+    an.add_argument("--threads", type=positive_int, default=None)
+    an.set_defaults(func=cmd_animate)
     for name in ("bodies", "controllers"):
         sub.add_parser(name, help=f"list the {name}").set_defaults(func=cmd_list)
     pp = sub.add_parser("params", help="list a body's, the run's and a controller's parameters")

@@ -13,7 +13,7 @@ def _run(c, x0, steps, **params):
 
 
 def test_fixed_points_match_root_finding_and_keep_their_sign():
-    from figures_path import autistic
+    from taichi_so.figures import autistic_vehicle as autistic
     sim, x = _run(C, np.where(np.arange(len(C)) % 2 == 0, 0.01, -0.01), 2000)
     for i, c in enumerate(C):
         if c > 1:
@@ -46,7 +46,7 @@ def test_noise_switches_the_direction_slightly_above_the_bifurcation():
 
 
 def test_figure_script_smoke(tmp_path):
-    from figures_path import autistic
+    from taichi_so.figures import autistic_vehicle as autistic
     numbers = autistic.main(["--smoke", "--out", str(tmp_path)])
     assert (tmp_path / "autistic_vehicle.png").exists()
     assert numbers["fixed_points"]["max_abs_error_vs_root_finding"] < 1e-6
