@@ -25,6 +25,9 @@ class Allocator:
     def __init__(self, envs, env_fastest=False):
         self.envs = envs
         self.env_fastest = env_fastest
+        # envs per parallel task: one on CPU (threads share any batch size; Taichi's adaptive
+        # default puts >= 512 iterations in a task), a thread block of 128 on GPU
+        self.env_block = 128 if env_fastest else 1
         self.fb = ti.FieldsBuilder()
         self.tree = None
 

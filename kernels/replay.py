@@ -18,6 +18,7 @@ class Replayer:
         self.ctrl = ctrl
         self.envs, self.ns, self.nm, self.chunk = int(envs), int(ns), int(nm), int(chunk)
         self.f = f = Allocator(self.envs, env_fastest)
+        self.env_block = f.env_block
         self.io = io = Group()
         io.x = f.per_env(ti.f64, max(self.ns, 1))
         io.y = f.per_env(ti.f64, max(self.nm, 1))
@@ -52,6 +53,7 @@ class Replayer:
 
     @ti.kernel
     def run(self, nt: ti.i32):
+        ti.loop_config(block_dim=self.env_block)
         for e in range(self.envs):
             for t in range(nt):
                 for j in range(self.ns):

@@ -13,10 +13,18 @@ import numpy as np
 _state: dict = {}
 
 
-def init(arch: str = "cpu", threads: int | None = None, offline_cache: bool = True):
+def init(arch: str = "cpu", threads: int | None = None, offline_cache: bool = True, optimize: bool | None = None):
     """Initialise Taichi for taichi-so. Calling it again with the same settings is a no-op;
-    other settings raise, since Taichi cannot be re-initialised without losing all fields."""
+    other settings raise, since Taichi cannot be re-initialised without losing all fields.
+
+    optimize: Taichi's advanced IR optimisations. Off by default: they make the first compile
+    of a batch shape about 10x slower (measured 39 s vs 4 s for TWOWHEELED) for a few percent
+    of speed (9.5 vs 10.2 us per control step); turn on for long production runs (or
+    TAICHI_SO_OPTIMIZE=1). Results are bit-exact within one setting."""
     import taichi as ti
+
+    if optimize is None:
+        optimize = os.environ.get("TAICHI_SO_OPTIMIZE", "0") not in ("", "0")
 
     if threads is None and os.environ.get("TAICHI_SO_THREADS"):
         try:
@@ -29,20 +37,21 @@ def init(arch: str = "cpu", threads: int | None = None, offline_cache: bool = Tr
     archs = {"cpu": ti.cpu, "cuda": ti.cuda, "gpu": ti.gpu}
     if arch not in archs:
         raise ValueError(f"arch must be one of {sorted(archs)}, got '{arch}'")
-    want = dict(arch=arch, threads=threads)
+    want = dict(arch=arch, threads=threads, optimize=bool(optimize))
     if _state:
         if _state["request"] != want:
             raise RuntimeError(f"taichi_so is already initialised with {_state['request']}; "
                                f"start a new process for {want}")
         return info()
     kw = dict(arch=archs[arch], default_fp=ti.f64, default_ip=ti.i32, fast_math=False,
-              offline_cache=offline_cache, log_level=ti.WARN)
+              offline_cache=offline_cache, log_level=ti.WARN, advanced_optimization=bool(optimize),
+              cpu_block_dim_adaptive=False)   # else a CPU task takes >= 512 envs: no threads below 1024 envs
     if threads is not None:
         kw["cpu_max_num_threads"] = threads
     ti.init(**kw)
     cfg = ti.lang.impl.current_cfg()
     _state.update(request=want, arch=str(cfg.arch).split(".")[-1],
-                  threads=int(cfg.cpu_max_num_threads))
+                  threads=int(cfg.cpu_max_num_threads), optimize=bool(optimize))
     return info()
 
 
@@ -58,4 +67,4 @@ def info() -> dict:
 
     return dict(arch=_state.get("arch"), threads=_state.get("threads"), taichi=".".join(map(str, ti.__version__)),
                 numpy=np.__version__, python=platform.python_version(), taichi_so=__version__,
-                machine=platform.machine(), fast_math=False, default_fp="f64")
+                machine=platform.machine(), fast_math=False, default_fp="f64", optimize=_state.get("optimize"))
