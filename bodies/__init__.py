@@ -1,6 +1,7 @@
 """Body descriptions. Each module holds NAME, DOC, PARAMS (the parameter table) and
 build(p, b): the description of one robot for the parameter values p, given to the
-BodyBuilder b. `get(name)` finds a body; any object with the same three attributes
+BodyBuilder b; optionally RUN_DEFAULTS, the run parameters the body needs (e.g. a finer
+physics step for light legs), which the user's params override. `get(name)` finds a body; any object with the same three attributes
 (NAME, PARAMS, build) is a body too, so users can plug in their own.
 """
 from importlib import import_module
@@ -9,6 +10,7 @@ from taichi_so.errors import ParamError
 
 _MODULES = {
     "twowheeled": "twowheeled", "autistic": "autistic", "rail_wheel": "rail_wheel", "chain": "chain",
+    "hexapod": "hexapod",
     "pendulum": "testing", "double_pendulum": "testing", "top": "testing", "sphere": "testing", "servo": "testing",
     "tree": "testing", "tree21": "testing",
 }

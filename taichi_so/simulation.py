@@ -92,6 +92,7 @@ class Simulation:
         self._user_params = {k: np.asarray(v, dtype=np.float64) for k, v in (params or {}).items()}
         tables = [(f"body '{self.body.NAME}'", self.body.PARAMS), ("run", RUN_PARAMS),
                   (f"controller '{self.controller.name}'", self.controller.PARAMS)]
+        params = {**getattr(self.body, "RUN_DEFAULTS", {}), **(params or {})}
         self.params = resolve(params, tables, self.envs)
         self.seed_arg = seed
         seeds = env_seeds(seed, self.envs)
