@@ -48,3 +48,21 @@ def test_chain_symmetric_state_stays_symmetric_and_random_commands_stay_finite()
     assert not noisy.diverged and np.all(np.isfinite(out["q"]))
     yaw = out["q"][:, :, [2, 6]]                    # the couplings stay inside their stops (+ penetration)
     assert np.abs(yaw).max() < 1.2 + 0.1
+
+
+@pytest.mark.parametrize("body", ["twowheeled", "rail_wheel", "chain"])
+def test_ten_minutes_of_random_commands_stay_finite(body):
+    """600 simulated seconds under noise-driven commands: finite, bounded speeds (no contact
+    explodes), couplings inside their stops."""
+    sim = ts.Simulation(body, envs=2, seed=9, controller="fixed", params={"c": [1.5, -1.5], "noise": 1.0})
+    out = sim.run(seconds=600, record=("base", "joints"), record_every=50)
+    assert not sim.diverged
+    assert np.all(np.isfinite(out["q"])) and np.all(np.isfinite(out["base_pos"]))
+    wheel_speed = 12 * 0.25 * 1.2 * 1.5      # top wheel speed with margin
+    if body != "rail_wheel":
+        assert np.linalg.norm(out["base_vel"], axis=-1).max() < wheel_speed
+        assert out["base_pos"][:, :, 2].max() < 1.0          # nothing was thrown into the air
+    lim = sim.model.has_limit[1:].astype(bool)
+    if lim.any():
+        hi = sim.model.arrays["limit_hi"][0, 1:][lim]
+        assert np.all(np.abs(out["q"][:, :, lim]) < hi + 0.1)
