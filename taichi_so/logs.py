@@ -13,7 +13,15 @@ import os
 import numpy as np
 
 from .errors import SnapshotError
-from .simulation import atomic_savez
+
+
+def atomic_savez(path, arrays: dict):
+    """np.savez to a temporary file, then rename: a reader never sees half a file."""
+    path = os.fspath(path)
+    tmp = path + ".tmp"
+    with open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
+    os.replace(tmp, path)
 
 
 def write_log(path, sim, series: dict, extra: dict | None = None):
@@ -26,20 +34,27 @@ def write_log(path, sim, series: dict, extra: dict | None = None):
     atomic_savez(path, d)
 
 
-def read_log(path):
-    """-> (series, params, config); a clear error if the file is not a taichi-so log."""
+def read_npz(path, what):
+    """-> (arrays, config) of a taichi-so .npz file (a log or a saved state), read with
+    allow_pickle=False; one clear error naming the file if it is not one."""
     path = os.fspath(path)
     try:
         with np.load(path, allow_pickle=False) as z:
             d = {k: z[k] for k in z.files}
     except (OSError, ValueError) as err:
-        raise SnapshotError(f"{path}: not a taichi-so log ({err})") from None
+        raise SnapshotError(f"{path}: not a taichi-so {what} ({err})") from None
     if "config" not in d:
-        raise SnapshotError(f"{path}: missing field 'config' (not a taichi-so log)")
+        raise SnapshotError(f"{path}: missing field 'config' (not a taichi-so {what})")
     try:
         cfg = json.loads(str(d["config"]))
     except json.JSONDecodeError:
         raise SnapshotError(f"{path}: field 'config' is not valid JSON") from None
+    return d, cfg
+
+
+def read_log(path):
+    """-> (series, params, config); a clear error if the file is not a taichi-so log."""
+    d, cfg = read_npz(path, "log")
     series = {k[7:]: v for k, v in d.items() if k.startswith("series/")}
     params = {k[6:]: v for k, v in d.items() if k.startswith("param/")}
     return series, params, cfg

@@ -6,6 +6,18 @@ import os
 import numpy as np
 
 
+def save_figure(fig, path, dpi=110):
+    """Write a figure atomically (to a temporary file, then rename) and close it."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    tmp = os.fspath(path) + ".tmp.png"
+    fig.savefig(tmp, dpi=dpi)
+    plt.close(fig)
+    os.replace(tmp, path)
+    return os.fspath(path)
+
+
 def plot_run(series: dict, sim, path):
     import matplotlib
     matplotlib.use("Agg")
@@ -31,12 +43,7 @@ def plot_run(series: dict, sim, path):
     bx.set_xlabel("t [s]")
     bx.set_title("env 0: sensors x and motor commands y")
     bx.legend(loc="upper right", fontsize=7, ncol=2)
-    fig.tight_layout()
-    tmp = os.fspath(path) + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
-    return os.fspath(path)
+    return save_figure(fig, path)
 
 
 def draw_body(ax, sim, title, trace=None, env=0):
@@ -88,12 +95,7 @@ def plot_sweep(summary, names, path):
     ax[0].set(xlabel=xname, ylabel="seed", title=f"{summary['body']}: pattern per env")
     ax[0].legend(fontsize=8)
     ax[1].set(xlabel=xname, ylabel=metric, title=f"{metric} (second half of the run)")
-    fig.tight_layout()
-    tmp = os.fspath(path) + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
-    return os.fspath(path)
+    return save_figure(fig, path)
 
 
 def animate_log(log, out=None, frames=100, env=0):

@@ -27,6 +27,7 @@ from . import controllers as ctl
 from . import runtime
 from .builder import BodyBuilder
 from .errors import ParamError, SnapshotError
+from .logs import atomic_savez, read_npz
 from .model import MIRROR_DIAG, compile_model
 from .params import RUN_PARAMS, resolve
 
@@ -378,17 +379,7 @@ class Simulation:
     def load(cls, path):
         """Rebuild a Simulation from `save`'s file and restore its state."""
         path = os.fspath(path)
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                d = {k: z[k] for k in z.files}
-        except (OSError, ValueError) as err:
-            raise SnapshotError(f"{path}: not a taichi-so snapshot file ({err})") from None
-        if "config" not in d:
-            raise SnapshotError(f"{path}: missing field 'config'")
-        try:
-            cfg = json.loads(str(d["config"]))
-        except json.JSONDecodeError:
-            raise SnapshotError(f"{path}: field 'config' is not valid JSON") from None
+        d, cfg = read_npz(path, "snapshot file")
         ccfg = cfg.get("controller", {})
         name = ccfg.get("name")
         if name not in ctl.CONTROLLERS:
@@ -462,9 +453,3 @@ def _engine_for(m, controller, envs, layout):
     return pool
 
 
-def atomic_savez(path, arrays: dict):
-    path = os.fspath(path)
-    tmp = path + ".tmp"
-    with open(tmp, "wb") as fh:
-        np.savez(fh, **arrays)
-    os.replace(tmp, path)
