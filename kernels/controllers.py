@@ -56,7 +56,8 @@ class SineKernel:
 
 @ti.data_oriented
 class LinearKernel:
-    """y = tanh(C x + h) with fixed C (m x n) and h; sums over sensors use the pairwise tree."""
+    """y = tanh(C x̄ + h) with fixed C (m x n) and h on the averaged sensors
+    x̄ <- x̄ + (x - x̄) / s4avg (x̄ = x for s4avg <= 1); sums over sensors use the pairwise tree."""
 
     def __init__(self, ns, nm):
         self.ns, self.nm = ns, nm
@@ -64,13 +65,20 @@ class LinearKernel:
     def allocate(self, f):
         self.C = f.per_env(ti.f64, max(self.nm, 1), max(self.ns, 1))
         self.h = f.per_env(ti.f64, max(self.nm, 1))
+        self.xbar = f.per_env(ti.f64, max(self.ns, 1))
+        self.s4avg = f.per_env(ti.f64)
         self.buf = f.per_env(ti.f64, max(self.ns, 1))
 
     @ti.func
     def act(self, e, step, t, io: ti.template()):
+        for j in range(self.ns):
+            xb = io.x[e, j]
+            if self.s4avg[e] > 1.0:
+                xb = self.xbar[e, j] + (io.x[e, j] - self.xbar[e, j]) / self.s4avg[e]
+            self.xbar[e, j] = xb
         for i in range(self.nm):
             for j in range(self.ns):
-                self.buf[e, j] = self.C[e, i, j] * io.x[e, j]
+                self.buf[e, j] = self.C[e, i, j] * self.xbar[e, j]
             sp.tree_sum(self.buf, e, 0, self.ns)
             io.y[e, i] = ti.tanh(self.buf[e, 0] + self.h[e, i])
 

@@ -1,7 +1,8 @@
 """External forces: gravity, the elastic ground (penalty spring-damper with regularised
 Coulomb friction and force-dependent slip, as LPZRobots' soft contacts) and ropes.
 
-Writes Scratch fext (external wrench about O) and pA = v x_f (I v) - fext, the bias force
+Positions are relative to the base origin (see kinematics); world heights add base_pos.
+Writes Scratch fext (external wrench about the base origin) and pA = v x_f (I v) - fext, the bias force
 that starts the articulated-body backward pass. Contact wrenches of one body are summed
 by the pairwise tree (mirror partners first).
 """
@@ -11,12 +12,13 @@ from . import spatial as sp
 
 
 @ti.func
-def ground_contact(m: ti.template(), w: ti.template(), e, b, c):
-    """Wrench of contact sphere c of body b on the ground plane z = 0."""
+def ground_contact(m: ti.template(), w: ti.template(), e, b, c, height):
+    """Wrench of contact sphere c of body b on the ground plane z = 0 (`height`: the base
+    origin's world z)."""
     R, p, v = w.R[e, b], w.p[e, b], w.v[e, b]
     r = m.contact_radius[e, c]
     center = p + R @ m.contact_pos[e, c]
-    depth = r - center[2] - m.contact_layer[e]
+    depth = r - (center[2] + height) - m.contact_layer[e]
     out = sp.vec6(0.0)
     if depth > 0.0:
         x = center - sp.vec3(0.0, 0.0, r)
@@ -34,26 +36,28 @@ def ground_contact(m: ti.template(), w: ti.template(), e, b, c):
 
 
 @ti.func
-def rope_wrench(m: ti.template(), w: ti.template(), e, r):
-    """Tension-only rope from a world anchor to a body point, acting in the masked axes."""
+def rope_wrench(m: ti.template(), w: ti.template(), e, r, origin):
+    """Tension-only rope from a world anchor to a body point, acting in the masked axes;
+    its damper acts on the rate of change of the rope length."""
     b = m.rope_seg[r]
     R, p, v = w.R[e, b], w.p[e, b], w.v[e, b]
     x = p + R @ m.rope_point[e, r]
     dims = m.rope_dims[e, r]
-    d = (m.rope_anchor[e, r] - x) * dims
+    d = (m.rope_anchor[e, r] - origin - x) * dims
     L = d.norm()
     out = sp.vec6(0.0)
     if L > m.rope_rest[e, r] and L > 0.0:
         n = d / L
         vx = (sp.bottom(v) + sp.top(v).cross(x)) * dims
-        tension = m.rope_k[e, r] * (L - m.rope_rest[e, r]) + m.rope_c[e, r] * vx.dot(n)
+        tension = m.rope_k[e, r] * (L - m.rope_rest[e, r]) - m.rope_c[e, r] * vx.dot(n)   # dL/dt = -v.n
         if tension > 0.0:
             out = sp.wrench_at(x, tension * n)
     return out
 
 
 @ti.func
-def external_forces(m: ti.template(), w: ti.template(), e, nb: ti.template(), nr: ti.template()):
+def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template(), nr: ti.template()):
+    origin = s.base_pos[e]
     for b in range(nb):
         mass = m.mass[e, b]
         f = sp.wrench_at(w.com_w[e, b], sp.vec3(0.0, 0.0, mass * m.gravity[e]))
@@ -61,13 +65,13 @@ def external_forces(m: ti.template(), w: ti.template(), e, nb: ti.template(), nr
         if n > 0:
             cs = m.contact_start[b]
             for i in range(n):
-                w.wc[e, cs + i] = ground_contact(m, w, e, b, cs + i)
+                w.wc[e, cs + i] = ground_contact(m, w, e, b, cs + i, origin[2])
             sp.tree_sum(w.wc, e, cs, n)
             f = f + w.wc[e, cs]
         w.fext[e, b] = f
     for r in range(nr):
         b = m.rope_seg[r]
-        w.fext[e, b] = w.fext[e, b] + rope_wrench(m, w, e, r)
+        w.fext[e, b] = w.fext[e, b] + rope_wrench(m, w, e, r, origin)
     for b in range(nb):
         v = w.v[e, b]
         w.pA[e, b] = sp.cross_force(v, w.IA[e, b] @ v) - w.fext[e, b]

@@ -1,7 +1,8 @@
 """Semi-implicit (symplectic) Euler: velocities first, then positions with the new velocities.
 
-The base's spatial velocity (w; v_O) is integrated with its spatial acceleration at O; the
-base origin moves with v_O + w x p; the quaternion is re-normalised exactly every substep.
+The base state is (w; v_p), the angular velocity and the velocity of the base origin. The
+ABA gives the spatial acceleration (dw/dt; a) about the base origin as a point fixed in
+space, so dv_p/dt = a + w x v_p. The quaternion is re-normalised exactly every substep.
 """
 import taichi as ti
 
@@ -15,9 +16,10 @@ def integrate(s: ti.template(), w: ti.template(), e, nb: ti.template(), floating
         s.qd[e, b] = qd
         s.q[e, b] = s.q[e, b] + h * qd
     if ti.static(floating):
-        v = s.base_vel[e] + h * w.a[e, 0]
-        s.base_vel[e] = v
-        p = s.base_pos[e]
-        om = sp.top(v)
-        s.base_pos[e] = p + h * (sp.bottom(v) + om.cross(p))
-        s.base_quat[e] = sp.quat_integrate(s.base_quat[e], om, h)
+        v, a = s.base_vel[e], w.a[e, 0]
+        om, vp = sp.top(v), sp.bottom(v)
+        om_new = om + h * sp.top(a)
+        vp_new = vp + h * (sp.bottom(a) + om.cross(vp))
+        s.base_vel[e] = sp.join(om_new, vp_new)
+        s.base_pos[e] = s.base_pos[e] + h * vp_new
+        s.base_quat[e] = sp.quat_integrate(s.base_quat[e], om_new, h)

@@ -1,5 +1,10 @@
 """Forward pass: poses, motion subspaces, velocities and spatial inertias of all bodies.
 
+Positions are relative to the base origin (the spatial reference point is re-centred on the
+base every substep, MuJoCo's c-frame idea): precision does not depend on how far the robot
+has travelled, and no |p| enters the base integration. For a symmetric state the base origin
+lies on the mirror plane, so mirror exactness is kept.
+
 R_b = R_parent J_b Rot(k_b, q_b) (revolute) or R_parent J_b (prismatic), where J_b is the
 fixed parent-to-child rotation at q = 0 and k_b the joint axis; body frames sit at their
 joints. Writes Scratch R, p, com_w, S, v, c and IA (= the body's own spatial inertia).
@@ -19,8 +24,7 @@ def forward_kinematics(m: ti.template(), s: ti.template(), w: ti.template(), e, 
         v = sp.vec6(0.0)
         if b == 0:
             R = sp.quat_to_mat(s.base_quat[e])
-            p = s.base_pos[e]
-            v = s.base_vel[e]
+            v = s.base_vel[e]          # (w; velocity of the base origin) = spatial velocity about it
             w.S[e, 0] = sp.vec6(0.0)
             w.c[e, 0] = sp.vec6(0.0)
         else:

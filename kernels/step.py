@@ -55,8 +55,7 @@ class Engine:
     def write_record(self, e, slot, s: ti.template(), io: ti.template()):
         nb, ns, nm = ti.static(self.nb, self.ns, self.nm)
         p, v = s.base_pos[e], s.base_vel[e]
-        om = sp.top(v)
-        lin = sp.bottom(v) + om.cross(p)
+        om, lin = sp.top(v), sp.bottom(v)
         for i in ti.static(range(3)):
             io.rec[e, slot, i] = p[i]
             io.rec[e, slot, 7 + i] = lin[i]
@@ -101,7 +100,7 @@ class Engine:
                             sense_reward(m, s, io, w, e, self.reward_kind, self.reward_seg)
                             self.ctrl.act(e, s.step[e], s.step[e] * dt, io)
                             motor_targets(m, io, e, nm)
-                        external_forces(m, w, e, nb, nr)
+                        external_forces(m, s, w, e, nb, nr)
                         joint_torques(m, s, io, w, e, nb, h)
                         articulated_body(m, w, e, nb, self.floating)
                         integrate(s, w, e, nb, self.floating, h)
@@ -122,7 +121,7 @@ class Engine:
     @ti.func
     def dynamics_env(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), h):
         forward_kinematics(m, s, w, e, self.nb)
-        external_forces(m, w, e, self.nb, self.nr)
+        external_forces(m, s, w, e, self.nb, self.nr)
         joint_torques(m, s, io, w, e, self.nb, h)
         articulated_body(m, w, e, self.nb, self.floating)
 

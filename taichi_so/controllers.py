@@ -104,7 +104,8 @@ class Linear(Controller):
     pass C of shape (m, n) or (E, m, n) and h of shape (m,) or (E, m) to set them directly."""
     name = "fixed"
     PARAMS = {"c": Param(0.0, -100.0, 100.0, "diagonal of C = c*I"),
-              "h0": Param(0.0, -100.0, 100.0, "initial bias h (all motors)")}
+              "h0": Param(0.0, -100.0, 100.0, "initial bias h (all motors)"),
+              "s4avg": Param(1.0, 1.0, 1e6, "sensor averaging x̄ <- x̄ + (x - x̄)/s4avg (1 = none)")}
 
     def __init__(self, C=None, h=None):
         self.C = None if C is None else np.asarray(C, dtype=np.float64)
@@ -130,9 +131,14 @@ class Linear(Controller):
             h = _broadcast(self.h, (envs, nm), "h")
         k.C.from_numpy(_pad(C, (envs, max(nm, 1), max(ns, 1))))
         k.h.from_numpy(_pad(h, (envs, max(nm, 1))))
+        k.xbar.from_numpy(np.zeros((envs, max(ns, 1))))
+        self.set_params(k, p)
+
+    def set_params(self, k, p):
+        k.s4avg.from_numpy(np.asarray(p["s4avg"], dtype=np.float64))
 
     def state(self, k):
-        return {"C": k.C, "h": k.h}
+        return {"C": k.C, "h": k.h, "xbar": k.xbar}
 
     def mirror_state(self, snap, mm):
         out = dict(snap)
@@ -142,6 +148,9 @@ class Linear(Controller):
         h = snap["h"].copy()
         h[:, :m] = mirror_vector(h[:, :m], mm.motor_partner, mm.motor_sign)
         out["C"], out["h"] = C, h
+        xb = snap["xbar"].copy()
+        xb[:, :n] = mirror_vector(xb[:, :n], mm.sensor_partner, mm.sensor_sign)
+        out["xbar"] = xb
         return out
 
     def record_layout(self, ns, nm):
@@ -165,7 +174,8 @@ class SO2(Linear):
     name = "so2"
     PARAMS = {"rho": Param(1.5, -100.0, 100.0, "stretching factor of C"),
               "alpha": Param(0.15, -np.pi, np.pi, "rotation angle of C [rad]"),
-              "h0": Param(0.2, -100.0, 100.0, "bias h (all motors); > 0 selects the forward circle")}
+              "h0": Param(0.2, -100.0, 100.0, "bias h (all motors); > 0 selects the forward circle"),
+              "s4avg": Param(1.0, 1.0, 1e6, "sensor averaging x̄ <- x̄ + (x - x̄)/s4avg (1 = none)")}
 
     def initial_C(self, p, envs, nm, ns):
         if nm != 2 or ns != 2:

@@ -394,8 +394,9 @@ class Simulation:
         return sim
 
     def accelerations(self, h: float = 0.0):
-        """Base spatial acceleration at O (E x 6) and joint accelerations (E x NB) of the current
-        state without integrating (h sets the implicit servo terms)."""
+        """Base spatial acceleration (E x 6: dw/dt and the acceleration of the body point at the
+        base origin, as a fixed point) and joint accelerations (E x NB) of the current state,
+        without integrating (h sets the implicit servo terms)."""
         self._activate()
         self._engine.accelerations(h)
         return self.fields.scratch.a.to_numpy()[:, 0], self.fields.scratch.qdd.to_numpy()
@@ -403,7 +404,8 @@ class Simulation:
     def body_poses(self):
         """World rotation (E x NB x 3 x 3) and origin (E x NB x 3) of every segment now."""
         self.accelerations(0.0)
-        return self.fields.scratch.R.to_numpy(), self.fields.scratch.p.to_numpy()
+        origin = self.fields.state.base_pos.to_numpy()[:, None, :]   # the kernels work relative to the base
+        return self.fields.scratch.R.to_numpy(), self.fields.scratch.p.to_numpy() + origin
 
     def contact_points(self):
         """World centres (E x NC x 3) and radii (E x NC) of the contact spheres now."""

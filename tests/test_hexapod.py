@@ -108,10 +108,9 @@ def test_symmetric_drop_stays_bitwise_symmetric():
     # the reward channel is the trunk's forward velocity at the start of a control step
     s = sim.snapshot()
     sim.run(steps=1, record=())
-    w, v_o = s["base_vel"][0, :3], s["base_vel"][0, 3:]
     qw, qx, qy, qz = s["base_quat"][0]
     forward = np.array([1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qw * qz), 2 * (qx * qz - qw * qy)])
-    v_com = v_o + np.cross(w, s["base_pos"][0])
+    v_com = s["base_vel"][0, 3:]          # the trunk's centre of mass is the base origin
     assert sim.fields.io.reward.to_numpy()[0] == pytest.approx(v_com @ forward, abs=1e-12)
 
 

@@ -59,18 +59,24 @@ def _rot(q):
                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
+def _at_origin(s, e):
+    """The engine's base velocity (w; velocity of the base origin) as the reference's spatial
+    velocity about the world origin, (w; v_O) with v_O = v_p - w x p."""
+    w, vp = s["base_vel"][e, :3], s["base_vel"][e, 3:]
+    return np.concatenate([w, vp - np.cross(w, s["base_pos"][e])])
+
+
 def _top_drift(substeps):
     from reference_dynamics import momentum
     sim = ts.Simulation("top", controller="constant", params={"gravity": 0.0, "substeps": substeps})
     s = sim.snapshot()
     w = np.array([0.3, 4.0, 0.2])   # near the unstable middle axis: a tumbling top
-    p0 = s["base_pos"][0]
-    s["base_vel"][0] = np.concatenate([w, -np.cross(w, p0)])
+    s["base_vel"][0] = np.concatenate([w, np.zeros(3)])   # the base origin (= centre of mass) at rest
     sim.restore(s)
 
     def L():
         s = sim.snapshot()
-        return momentum(sim.model, 0, s["base_pos"][0], s["base_quat"][0], s["base_vel"][0], s["q"][0], s["qd"][0])
+        return momentum(sim.model, 0, s["base_pos"][0], s["base_quat"][0], _at_origin(s, 0), s["q"][0], s["qd"][0])
 
     lin0, ang0 = L()
     out = sim.run(seconds=5.0, record=("base",))
@@ -108,8 +114,10 @@ def test_aba_matches_independent_dynamics(floating):
     sim.restore(s)
     a0, qdd = sim.accelerations()
     for e in range(E):
-        ra0, rqdd = accelerations(sim.model, e, s["base_pos"][e], s["base_quat"][e], s["base_vel"][e], q[e], qd[e],
+        ra0, rqdd = accelerations(sim.model, e, s["base_pos"][e], s["base_quat"][e], _at_origin(s, e), q[e], qd[e],
                                   np.zeros(nb), -G)
+        # the engine's spatial acceleration is about the base origin p0; move it to the world origin
+        a0[e, 3:] = a0[e, 3:] - np.cross(a0[e, :3], s["base_pos"][e])
         scale = max(1.0, np.abs(rqdd).max(), np.abs(ra0).max())
         assert np.abs(qdd[e, 1:] - rqdd[1:]).max() / scale < 1e-9
         assert np.abs(a0[e] - ra0).max() / scale < 1e-9
