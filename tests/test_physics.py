@@ -138,3 +138,19 @@ def test_servo_reaches_target_within_torque_cap(kind, u, target):
     assert np.abs(torque).max() > 0.5 * cap       # the cap was actually reached
     final = qd[-1] if kind == 0 else q[-1]
     assert final == pytest.approx(target, abs=1e-3)
+
+
+def test_free_body_far_from_the_origin_keeps_its_straight_path():
+    """A tumbling free body flying 3 km: the spatial reference point moves with the base, so
+    precision and stability do not depend on the distance (the centre of mass moves on a
+    straight line at constant velocity, to rounding)."""
+    sim = ts.Simulation("top", controller="constant", params={"gravity": 0.0, "substeps": 10})
+    s = sim.snapshot()
+    v = np.array([30.0, -4.0, 2.0])
+    s["base_vel"][0] = np.concatenate([[0.3, 4.0, 0.2], v])
+    sim.restore(s)
+    p0 = s["base_pos"][0].copy()
+    out = sim.run(seconds=100.0, record=("base",), record_every=100)
+    drift = out["base_pos"][:, 0] - (p0 + out["time"][:, None] * v)
+    assert np.abs(drift).max() < 1e-8 * 3000
+    assert np.abs(out["base_vel"][:, 0] - v).max() < 1e-9
