@@ -19,15 +19,35 @@ class Group:
         return [k for k in vars(self) if not k.startswith("_")]
 
 
+class EnvLoop:
+    """How the one parallel loop maps its iterations to envs.
+
+    Taichi 1.7.4 splits a CPU range-for at compile time into one contiguous chunk per thread,
+    of at least 512 iterations; a plain loop over E < 1024 envs would then run on one thread.
+    So on CPU the loop runs over threads * chunk iterations (chunk = max(512, ceil(E/threads)))
+    and iteration i handles env (i % chunk) * threads + i // chunk: thread t gets envs t,
+    t + threads, ... Each env is still handled by exactly one iteration. On GPU: i = env."""
+
+    MIN_CHUNK = 512
+
+    def __init__(self, envs, gpu=False):
+        self.envs = int(envs)
+        self.threads = 1 if gpu else max(1, int(ti.lang.impl.current_cfg().cpu_max_num_threads))
+        self.chunk = self.envs if gpu else max(self.MIN_CHUNK, -(-self.envs // self.threads))
+        self.iterations = self.threads * self.chunk
+
+    @ti.func
+    def env(self, i):
+        return (i % self.chunk) * self.threads + i // self.chunk
+
+
 class Allocator:
     """Places fields with a leading env axis into one SNode tree (`finalize` builds it)."""
 
     def __init__(self, envs, env_fastest=False):
         self.envs = envs
         self.env_fastest = env_fastest
-        # envs per parallel task: one on CPU (threads share any batch size; Taichi's adaptive
-        # default puts >= 512 iterations in a task), a thread block of 128 on GPU
-        self.env_block = 128 if env_fastest else 1
+        self.env_loop = EnvLoop(envs, gpu=env_fastest)
         self.fb = ti.FieldsBuilder()
         self.tree = None
 

@@ -18,7 +18,7 @@ class Replayer:
         self.ctrl = ctrl
         self.envs, self.ns, self.nm, self.chunk = int(envs), int(ns), int(nm), int(chunk)
         self.f = f = Allocator(self.envs, env_fastest)
-        self.env_block = f.env_block
+        self.loop = f.env_loop
         self.io = io = Group()
         io.x = f.per_env(ti.f64, max(self.ns, 1))
         io.y = f.per_env(ti.f64, max(self.nm, 1))
@@ -53,9 +53,9 @@ class Replayer:
 
     @ti.kernel
     def run(self, nt: ti.i32):
-        ti.loop_config(block_dim=self.env_block)
-        for e in range(self.envs):
-            for t in range(nt):
+        for it in range(self.loop.iterations):          # the only parallel loop: one env per iteration
+            e = self.loop.env(it)
+            for t in range(nt if e < self.envs else 0):
                 for j in range(self.ns):
                     self.io.x[e, j] = self.x_in[e, t, j]
                 self.io.reward[e] = self.r_in[e, t]

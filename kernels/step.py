@@ -34,7 +34,7 @@ class Engine:
         self.m, self.s, self.io, self.w = fields.model, fields.state, fields.io, fields.scratch
         self.envs, self.nb, self.ns, self.nm, self.nr = fields.envs, fields.nb, fields.ns, fields.nm, fields.nr
         self.map_n, self.reward_kind, self.reward_seg = map_n, reward_kind, reward_seg
-        self.env_block = fields.env_block
+        self.loop = fields.env_loop
 
     @ti.func
     def diverged(self, e, s: ti.template()):
@@ -114,9 +114,10 @@ class Engine:
 
     @ti.kernel
     def advance(self, n_ctrl: ti.i32, n_sub: ti.i32, dt: ti.f64, step0: ti.i32, record_every: ti.i32):
-        ti.loop_config(block_dim=self.env_block)
-        for e in range(self.envs):
-            self.advance_env(e, self.m, self.s, self.io, self.w, n_ctrl, n_sub, dt, step0, record_every)
+        for i in range(self.loop.iterations):          # the only parallel loop: one env per iteration
+            e = self.loop.env(i)
+            if e < self.envs:
+                self.advance_env(e, self.m, self.s, self.io, self.w, n_ctrl, n_sub, dt, step0, record_every)
 
     @ti.func
     def dynamics_env(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), h):
@@ -129,6 +130,7 @@ class Engine:
     def accelerations(self, h: ti.f64):
         """qdd and the base acceleration for the current state and io.target, without integrating
         (scratch a[e, 0] and qdd); for tests against independent dynamics."""
-        ti.loop_config(block_dim=self.env_block)
-        for e in range(self.envs):
-            self.dynamics_env(e, self.m, self.s, self.io, self.w, h)
+        for i in range(self.loop.iterations):
+            e = self.loop.env(i)
+            if e < self.envs:
+                self.dynamics_env(e, self.m, self.s, self.io, self.w, h)
