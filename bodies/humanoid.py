@@ -66,8 +66,8 @@ end spheres, boxes their 8 corners, the head and the hands spheres (67 contacts)
 plastic (body_*); the paper's ground ("Env Normal") is the run params ground_roughness 2,
 ground_slip 0, ground_hardness 10, ground_elasticity 0.95.
 
-Run settings: LPZRobots' humanoid sims step 0.01 s with controlinterval 2, i.e. dt = 0.02. Use
-substeps >= 40 (h = 0.5 ms): the integrator does not conserve the floating base's linear
+Run settings (RUN_DEFAULTS): LPZRobots' humanoid sims step 0.01 s with controlinterval 2, i.e.
+dt = 0.02, and substeps 40 (h = 0.5 ms): the integrator does not conserve the floating base's linear
 momentum exactly, an O(h) error that the fast, torque-saturated servo motions make large
 (the running Braitenberg man, hanging in the air, drifts ~14 m in 120 s at h = 0.5 ms and
 about 4 times that at h = 2 ms; bungee_xyz = 1 holds it in place).
@@ -80,6 +80,7 @@ from taichi_so.params import Param
 
 NAME = "humanoid"
 DOC = __doc__
+RUN_DEFAULTS = {"dt": 0.02, "substeps": 40}
 
 PI = np.pi
 
