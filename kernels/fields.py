@@ -23,22 +23,29 @@ class EnvLoop:
     """How the one parallel loop maps its iterations to envs.
 
     Taichi 1.7.4 splits a CPU range-for at compile time into one contiguous chunk per thread,
-    of at least 512 iterations; a plain loop over E < 1024 envs would then run on one thread.
-    So on CPU the loop runs over threads * chunk iterations (chunk = max(512, ceil(E/threads)))
-    and iteration i handles env (i % chunk) * threads + i // chunk: thread t gets envs t,
-    t + threads, ... Each env is still handled by exactly one iteration. On GPU: i = env."""
+    of at least 512 iterations (make_cpu_multithreaded_range_for.cpp); a plain loop over
+    E < 1024 envs would run on one thread. So on CPU the loop runs over threads * chunk
+    iterations and thread t's chunk covers the contiguous env block [t*B, (t+1)*B) with
+    B = ceil(E/threads) (contiguous, so threads do not write to the same cache lines);
+    iterations past the block map to `envs` and do nothing. Each env is handled by exactly
+    one iteration. On GPU: iteration i is env i."""
 
     MIN_CHUNK = 512
 
     def __init__(self, envs, gpu=False):
         self.envs = int(envs)
         self.threads = 1 if gpu else max(1, int(ti.lang.impl.current_cfg().cpu_max_num_threads))
-        self.chunk = self.envs if gpu else max(self.MIN_CHUNK, -(-self.envs // self.threads))
+        self.block = -(-self.envs // self.threads)
+        self.chunk = self.envs if gpu else max(self.MIN_CHUNK, self.block)
         self.iterations = self.threads * self.chunk
 
     @ti.func
     def env(self, i):
-        return (i % self.chunk) * self.threads + i // self.chunk
+        local = i % self.chunk
+        e = (i // self.chunk) * self.block + local
+        if local >= self.block:
+            e = self.envs
+        return ti.min(e, self.envs)
 
 
 class Allocator:

@@ -44,7 +44,8 @@ def init(arch: str = "cpu", threads: int | None = None, offline_cache: bool = Tr
                                f"start a new process for {want}")
         return info()
     kw = dict(arch=archs[arch], default_fp=ti.f64, default_ip=ti.i32, fast_math=False,
-              offline_cache=offline_cache, log_level=ti.WARN, advanced_optimization=bool(optimize))
+              offline_cache=offline_cache, log_level=ti.WARN, advanced_optimization=bool(optimize),
+              cpu_block_dim_adaptive=False)   # else the per-thread chunks (kernels/fields.py EnvLoop) share one task
     if threads is not None:
         kw["cpu_max_num_threads"] = threads
     ti.init(**kw)
