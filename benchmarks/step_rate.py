@@ -10,8 +10,9 @@ What it measures
     RTF batch        envs * simulated seconds / wall seconds  (= env-steps/s * h)
     RTF per env      simulated seconds / wall seconds          (= RTF batch / envs)
     CPU/wall         CPU seconds of the benchmark process (all threads) per wall second
-    others           cores used by other processes meanwhile (from /proc/stat); on a shared
-                     machine a row with others > BUSY is marked, its rate is a lower bound
+    others           cores used by other processes meanwhile (from /proc/stat); a row whose
+                     threads had to share cores with them (others > cores - threads + BUSY)
+                     is marked, its rate is a lower bound
   and, per (body, envs), the speed-up of each thread count over one thread.
 
 How
@@ -19,10 +20,15 @@ How
   once per thread count (`--worker --threads N`); the worker prints one result line
   (prefixed RESULT_TAG) on stdout and the parent assembles the table and the JSON file.
   In a worker every (body, envs) gets its own Simulation, a 20-step warm-up run (it
-  compiles the kernel, or loads it from Taichi's offline cache) and then `repeats`
-  timed repetitions with record=(). One repetition is at least MIN_LAUNCHES calls of
-  run(steps=k), k sized so that they cover `env_steps` env-steps, continued until the
-  repetition lasted `min_seconds`; the best repetition counts.
+  compiles the kernel) and then `repeats` timed repetitions with record=(). One
+  repetition is at least MIN_LAUNCHES calls of run(steps=k), k sized so that they cover
+  `env_steps` env-steps, continued until the repetition lasted `min_seconds`; the best
+  repetition counts.
+
+  Workers compile afresh (offline cache off) unless --offline-cache is given: Taichi 1.7.4's
+  cache key leaves out the settings that split a CPU loop into tasks (cpu_block_dim_adaptive,
+  make_cpu_multithreading_loop), so a kernel cached under other settings is loaded as is and
+  can keep a batch on one thread.
 
     python benchmarks/step_rate.py                    # full table -> benchmarks/out/step_rate.json
     python benchmarks/step_rate.py --quick            # envs {1, 64}, short runs (smoke test)
@@ -50,7 +56,7 @@ TARGET = ("tree21", 1, 160e3, 200e3)  # body, threads, design target range [env-
 WARMUP_STEPS = 20
 MIN_LAUNCHES = 5
 CLOSE_TO_LINEAR = 0.9  # a speed-up >= 0.9 * threads counts as "close to linear"
-BUSY = 0.25  # other processes using more cores than this make a repetition unreliable
+BUSY = 0.25  # other processes using this many cores beyond the spare ones make a repetition unreliable
 RESULT_TAG = "STEP_RATE_RESULT "
 DEFAULT_OUT = Path(__file__).resolve().parent / "out" / "step_rate.json"
 FULL = dict(envs=[1, 64, 1024], env_steps=3_000_000, min_seconds=1.5, repeats=3)
@@ -118,7 +124,7 @@ def rates(env_steps_per_s: float, envs: int) -> dict:
 def worker(args) -> None:
     import taichi_so as ts
 
-    info = ts.init(arch="cpu", threads=args.threads)
+    info = ts.init(arch="cpu", threads=args.threads, offline_cache=args.offline_cache)
     rows = []
     for body in args.bodies:
         for envs in args.envs:
@@ -136,11 +142,23 @@ def run_worker(args, threads: int) -> dict:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--threads", str(threads),
            "--bodies", *args.bodies, "--envs", *map(str, args.envs), "--env-steps", str(args.env_steps),
            "--min-seconds", str(args.min_seconds), "--repeats", str(args.repeats)]
+    if args.offline_cache:
+        cmd.append("--offline-cache")
     proc = subprocess.run(cmd, stdout=subprocess.PIPE, text=True)
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith(RESULT_TAG)]
     if proc.returncode != 0 or not lines:
         sys.exit(f"step_rate: worker with {threads} threads failed (exit {proc.returncode})\n{proc.stdout}")
     return json.loads(lines[-1][len(RESULT_TAG):])
+
+
+def git_revision() -> str | None:
+    """`git describe --always --dirty` of the checkout holding this file, or None."""
+    try:
+        proc = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=Path(__file__).resolve().parent,
+                              capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return proc.stdout.strip() if proc.returncode == 0 else None
 
 
 def cpu_model() -> str:
@@ -170,8 +188,10 @@ def scaling(rows: list[dict]) -> list[dict]:
 
 
 def is_busy(row: dict) -> bool:
-    """Whether other processes used more than BUSY cores during the row's best repetition."""
-    return row["other_load"] is not None and row["other_load"] > BUSY
+    """Whether other processes took cores the row's threads needed during its best repetition
+    (more than BUSY cores beyond the cpu_count - threads left spare)."""
+    spare = max(0, (os.cpu_count() or 1) - min(row["threads"], row["envs"]))  # a thread needs an env
+    return row["other_load"] is not None and row["other_load"] > spare + BUSY
 
 
 def format_load(row: dict) -> str:
@@ -189,23 +209,24 @@ def format_table(rows: list[dict]) -> str:
     lines.append("CPU/wall: this process's CPU seconds per wall second (threads busy); others: cores used by "
                  "other processes meanwhile")
     if any(is_busy(r) for r in rows):
-        lines.append(f"* other processes used more than {BUSY} cores: that row's rate is a lower bound")
+        lines.append(f"* other processes took cores this row's threads needed (more than {BUSY} beyond the spare "
+                     f"ones): its rate is a lower bound")
     return "\n".join(lines)
 
 
 def format_scaling(scale: list[dict]) -> str:
     lines = [f"{'body':<10} {'envs':>5} {'threads':>7} {'speed-up vs 1 thread':>21}  verdict"]
     for s in scale:
-        if s["close_to_linear"]:
-            verdict = f"close to {s['threads']}x"
-        elif s["envs"] < s["threads"]:
+        if s["envs"] < s["threads"]:
             verdict = "no gain possible: the only parallel loop is over envs"
+        elif s["busy"]:
+            verdict = "not conclusive: other processes held cores these threads needed"
+        elif s["close_to_linear"]:
+            verdict = f"close to {s['threads']}x"
         else:
             verdict = f"well short of {s['threads']}x"
             if s["cpu_per_wall"] < 1.25:
                 verdict += f" (CPU/wall {s['cpu_per_wall']:.2f}: about one thread busy)"
-        if s["busy"]:
-            verdict += " [machine busy: not conclusive]"
         lines.append(f"{s['body']:<10} {s['envs']:>5} {s['threads']:>7} {s['ratio']:>20.2f}x  {verdict}")
     return "\n".join(lines)
 
@@ -223,11 +244,11 @@ def format_target(rows: list[dict]) -> str | None:
 
 def parent(args) -> None:
     header = dict(benchmark="step_rate", date=datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-                  cpu=cpu_model(), cpu_count=os.cpu_count(), loadavg_start=os.getloadavg(),
+                  git=git_revision(), cpu=cpu_model(), cpu_count=os.cpu_count(), loadavg_start=os.getloadavg(),
                   settings=dict(dt=DT, substeps=SUBSTEPS, h=H, warmup_steps=WARMUP_STEPS, env_steps=args.env_steps,
                                 min_seconds=args.min_seconds, min_launches=MIN_LAUNCHES, repeats=args.repeats,
-                                quick=args.quick, bodies={b: BODIES[b][0] for b in args.bodies}))
-    print(f"step_rate  {header['date']}  CPU: {header['cpu']} ({header['cpu_count']} logical cores, "
+                                quick=args.quick, offline_cache=args.offline_cache, bodies={b: BODIES[b][0] for b in args.bodies}))
+    print(f"step_rate  {header['date']}  git {header['git']}  CPU: {header['cpu']} ({header['cpu_count']} logical cores, "
           f"load average at start {header['loadavg_start'][0]:.2f})")
     print(f"dt = {DT} s, {SUBSTEPS} substeps (h = {H * 1e3:g} ms), best of {args.repeats}, "
           f">= {args.env_steps:,} env-steps and >= {args.min_seconds} s per repetition", flush=True)
@@ -237,7 +258,8 @@ def parent(args) -> None:
     scale = scaling(rows)
     first = next(iter(info.values()))
     print(f"taichi {first['taichi']}, taichi-so {first['taichi_so']}, python {first['python']}, "
-          f"numpy {first['numpy']}, arch {first['arch']}, {first['default_fp']}, fast_math {first['fast_math']}\n")
+          f"numpy {first['numpy']}, arch {first['arch']}, {first['default_fp']}, fast_math {first['fast_math']}, "
+          f"optimize {first.get('optimize')}, offline cache {'on' if args.offline_cache else 'off'}\n")
     print(format_table(rows))
     if scale:
         print("\n" + format_scaling(scale))
@@ -260,6 +282,8 @@ def parse_args(argv=None):
     p.add_argument("--env-steps", type=int, help="env-steps per repetition, at least (default 3e6)")
     p.add_argument("--min-seconds", type=float, help="wall seconds per repetition, at least (default 1.5)")
     p.add_argument("--repeats", type=int, help="timed repetitions, the best counts (default 3)")
+    p.add_argument("--offline-cache", action="store_true",
+                   help="load kernels from Taichi's offline cache instead of compiling afresh (see above)")
     p.add_argument("--out", default=str(DEFAULT_OUT), help=f"JSON file (default {DEFAULT_OUT})")
     p.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args(argv)

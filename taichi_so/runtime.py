@@ -43,9 +43,10 @@ def init(arch: str = "cpu", threads: int | None = None, offline_cache: bool = Tr
             raise RuntimeError(f"taichi_so is already initialised with {_state['request']}; "
                                f"start a new process for {want}")
         return info()
-    kw = dict(arch=archs[arch], default_fp=ti.f64, default_ip=ti.i32, fast_math=False,
-              offline_cache=offline_cache, log_level=ti.WARN, advanced_optimization=bool(optimize),
-              cpu_block_dim_adaptive=False)   # else the per-thread chunks (kernels/fields.py EnvLoop) share one task
+    # cpu_block_dim_adaptive off: else the per-thread chunks (kernels/fields.py EnvLoop) share one task
+    settings = dict(advanced_optimization=bool(optimize), cpu_block_dim_adaptive=False)
+    kw = dict(arch=archs[arch], default_fp=ti.f64, default_ip=ti.i32, fast_math=False, log_level=ti.WARN,
+              offline_cache=offline_cache, offline_cache_file_path=_cache_dir(settings), **settings)
     if threads is not None:
         kw["cpu_max_num_threads"] = threads
     ti.init(**kw)
@@ -53,6 +54,17 @@ def init(arch: str = "cpu", threads: int | None = None, offline_cache: bool = Tr
     _state.update(request=want, arch=str(cfg.arch).split(".")[-1],
                   threads=int(cfg.cpu_max_num_threads), optimize=bool(optimize))
     return info()
+
+
+def _cache_dir(settings: dict) -> str:
+    """Taichi 1.7.4's offline-cache key leaves out some settings (cpu_block_dim_adaptive among
+    them): a kernel cached under other settings would be loaded unchanged (and, for that one,
+    run on one thread). So the cache lives in a folder per taichi-so version and settings."""
+    from . import __version__
+
+    tag = "-".join(f"{k}={int(v)}" for k, v in sorted(settings.items()))
+    base = os.environ.get("TAICHI_SO_CACHE", os.path.join(os.path.expanduser("~"), ".cache", "taichi_so"))
+    return os.path.join(base, f"ticache-{__version__}-{tag}")
 
 
 def ensure_init():
