@@ -1,0 +1,108 @@
+"""Fig. 3: TWOWHEELED on the elastic ground for wheel sizes 1 and 1.2 — sinking depth at rest,
+and the trunk's inclination and ground clearance while driving a curve.
+
+Four envs in one batch: wheel size 1.0 and 1.2, each at rest (no command) and driving the
+SO(2) circle (C = rho R(alpha), h = 0.2, a short noise kick). Measured, not fitted:
+  sink       wheel radius minus the wheel-centre height at rest, against the ground formula
+             m g / (2 k) + 1 mm surface layer (k = 100 H1 H2 / (H1 + H2), both wheels loaded)
+  pitch/roll the trunk's inclination about its lateral / forward axis while circling
+  clearance  the lowest point of the trunk capsule above the ground (< 0: it touches and drags)
+  touchdown  the pitch at which a capsule end reaches the ground, sin(theta) = size - 1 - 4 sink
+Prints the numbers and saves them to figures/out/fig3_elastic_ground.json next to the PNG.
+
+    python figures/fig3_elastic_ground.py [--smoke] [--out DIR]
+"""
+import argparse
+import json
+import os
+
+import numpy as np
+
+import taichi_so as ts
+
+OUT = os.path.join("figures", "out")
+SIZES = (1.0, 1.2)
+G, MASS, K = 9.81, 4.4, 100 * 40 * 40 / 80     # rubber(40) wheels on the default plastic(40) ground
+
+
+def axes(quat):
+    """Forward (body x) and lateral (body y) axes in the world, from (w, x, y, z) quaternions."""
+    w, x, y, z = np.moveaxis(quat, -1, 0)
+    fwd = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], -1)
+    lat = np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], -1)
+    return fwd, lat
+
+
+def measure(seconds):
+    ws = np.array([SIZES[0], SIZES[1], SIZES[0], SIZES[1]])
+    drive = np.array([0.0, 0.0, 1.0, 1.0])
+    sim = ts.Simulation("twowheeled", envs=4, seed=1, controller="so2",
+                        params={"wheel_size": ws, "h0": 0.2 * drive, "noise": 0.05 * drive, "noise_seconds": 1.0})
+    out = sim.run(seconds=seconds, record=("base", "sensors"), record_every=5)
+    t, pos, quat = out["time"], out["base_pos"], out["base_quat"]
+    fwd, lat = axes(quat)
+    pitch, roll = np.degrees(np.arcsin(fwd[..., 2])), np.degrees(np.arcsin(lat[..., 2]))
+    half_cyl, r_trunk = 0.25, 0.25
+    clearance = pos[..., 2] - half_cyl * np.abs(fwd[..., 2]) - r_trunk
+    late = t > 0.75 * seconds          # on the settled circle
+    res = {"seconds": seconds, "wheel_sizes": list(SIZES), "rest": {}, "driving": {}}
+    for i, size in enumerate(SIZES):
+        r = 0.25 * size
+        res["rest"][str(size)] = dict(sink_mm=1e3 * (r - pos[-1, i, 2]),
+                                      formula_mm=1e3 * (MASS * G / 2 / K + 0.001),
+                                      trunk_clearance_mm=1e3 * clearance[-1, i])
+        e = i + 2
+        sink = r - pos[-1, i, 2]
+        touch = (size - 1.0) - 4.0 * sink            # robots_spec 5.4: sin(theta) = size - 1 - 4 sink
+        res["driving"][str(size)] = dict(
+            touchdown_pitch_deg=float(np.degrees(np.arcsin(touch))) if touch > 0 else 0.0,
+            speed_m_s=float(np.linalg.norm(out["base_vel"][late, e, :2], axis=-1).mean()),
+            pitch_deg_mean=float(pitch[late, e].mean()), pitch_deg_max=float(np.abs(pitch[late, e]).max()),
+            roll_deg_mean=float(roll[late, e].mean()), roll_deg_max=float(np.abs(roll[late, e]).max()),
+            min_clearance_mm=float(1e3 * clearance[late, e].min()),
+            trunk_touches=bool(clearance[late, e].min() < 0.0))
+    return res, dict(t=t, pitch=pitch, roll=roll, clearance=clearance, pos=pos)
+
+
+def plot(res, ser, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from taichi_so.plots import save_figure
+
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.3))
+    sinks = [res["rest"][str(s)]["sink_mm"] for s in SIZES]
+    ax[0].bar([str(s) for s in SIZES], sinks, color=["tab:orange", "tab:blue"])
+    ax[0].axhline(res["rest"][str(SIZES[0])]["formula_mm"], color="k", ls="--", label="m g / (2k) + 1 mm")
+    ax[0].set(xlabel="wheel size", ylabel="wheel sink at rest [mm]", title="sinking into the elastic ground")
+    ax[0].legend(fontsize=8)
+    for i, size in enumerate(SIZES):
+        ax[1].plot(ser["t"], ser["pitch"][:, i + 2], label=f"pitch, size {size}")
+        ax[1].plot(ser["t"], ser["roll"][:, i + 2], ls="--", label=f"roll, size {size}")
+        ax[2].plot(ser["t"], 1e3 * ser["clearance"][:, i + 2], label=f"size {size}")
+    ax[1].set(xlabel="t [s]", ylabel="trunk inclination [deg]", title="inclination while driving the circle")
+    ax[1].legend(fontsize=7)
+    ax[2].axhline(0, color="k", lw=0.8)
+    ax[2].set(xlabel="t [s]", ylabel="trunk clearance [mm]", title="lowest trunk point above ground (< 0: drags)")
+    ax[2].legend(fontsize=8)
+    return save_figure(fig, path)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--smoke", action="store_true", help="a few seconds, for the tests")
+    ap.add_argument("--out", default=OUT)
+    args = ap.parse_args(argv)
+    res, ser = measure(45.0 if args.smoke else 60.0)
+    os.makedirs(args.out, exist_ok=True)
+    plot(res, ser, os.path.join(args.out, "fig3_elastic_ground.png"))
+    path = os.path.join(args.out, "fig3_elastic_ground.json")
+    with open(path + ".tmp", "w") as fh:
+        json.dump(res, fh, indent=1)
+    os.replace(path + ".tmp", path)
+    print(json.dumps(res, indent=1))
+    return res
+
+
+if __name__ == "__main__":
+    main()
