@@ -40,6 +40,18 @@ SINGLE, PAIR_A, PAIR_B = 0, 1, 2
 
 
 @ti.func
+def pair_forward(role, s, x_self, x_partner):
+    """One channel of T x, the mirror pair basis: x_a + s x_b for the first of a pair,
+    x_a - s x_b (written x_partner - s x_self) for the second, x for a single channel."""
+    out = x_self
+    if role == PAIR_A:
+        out = x_self + s * x_partner
+    elif role == PAIR_B:
+        out = x_partner - s * x_self
+    return out
+
+
+@ti.func
 def clip(d, r):
     """clip_r: d clipped to [-r, r]; r <= 0 means no clipping."""
     out = d
@@ -132,13 +144,8 @@ class LearningKernel:
     def pair_transform_rhs(self, e, src: ti.template()):
         """rhs = T src (motor space)."""
         for i in range(self.nm):
-            role, p, s = self.pair_role[i], self.pair_partner[i], self.pair_sign[i]
-            if role == PAIR_A:
-                self.rhs[e, i] = src[e, i] + s * src[e, p]
-            elif role == PAIR_B:
-                self.rhs[e, i] = src[e, p] - s * src[e, i]
-            else:
-                self.rhs[e, i] = src[e, i]
+            p = self.pair_partner[i]
+            self.rhs[e, i] = pair_forward(self.pair_role[i], self.pair_sign[i], src[e, i], src[e, p])
 
     @ti.func
     def add_reg(self, e, lam):
@@ -216,13 +223,8 @@ class LearningKernel:
         # η = (AᵀA + λI)⁻¹ Aᵀξ, in the pair basis: TA = A Tᵀ (columns transformed)
         for j in range(n):
             for i in range(m):
-                role, p, s = self.pair_role[i], self.pair_partner[i], self.pair_sign[i]
-                if role == PAIR_A:
-                    self.TA[e, j, i] = self.A[e, j, i] + s * self.A[e, j, p]
-                elif role == PAIR_B:
-                    self.TA[e, j, i] = self.A[e, j, p] - s * self.A[e, j, i]
-                else:
-                    self.TA[e, j, i] = self.A[e, j, i]
+                p = self.pair_partner[i]
+                self.TA[e, j, i] = pair_forward(self.pair_role[i], self.pair_sign[i], self.A[e, j, i], self.A[e, j, p])
         for i in range(m):
             for k in range(i + 1):
                 for j in range(n):
@@ -241,12 +243,7 @@ class LearningKernel:
         for i in range(m):
             role, p, s = self.pair_role[i], self.pair_partner[i], self.pair_sign[i]
             for j in range(n):
-                if role == PAIR_A:
-                    self.TC[e, i, j] = self.C[e, i, j] + s * self.C[e, p, j]
-                elif role == PAIR_B:
-                    self.TC[e, i, j] = self.C[e, p, j] - s * self.C[e, i, j]
-                else:
-                    self.TC[e, i, j] = self.C[e, i, j]
+                self.TC[e, i, j] = pair_forward(role, s, self.C[e, i, j], self.C[e, p, j])
         for i in range(m):
             for k in range(i + 1):
                 for j in range(n):
