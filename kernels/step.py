@@ -3,7 +3,8 @@
 Per control step and env (serial inside the env's thread):
   substep 0: forward kinematics -> sensors -> controller -> motor targets
   each substep: forward kinematics, external forces, joint torques, ABA, integration
-  then: step counter, divergence check (a non-finite env is frozen), recording.
+  then: step counter, divergence check (an env with a non-finite state or motor output is
+  frozen), recording.
 The only parallel loop is over envs, and nothing in it writes another env's data.
 """
 import taichi as ti
@@ -49,6 +50,8 @@ class Engine:
             bad = bad or non_finite(s.q[e, b]) or non_finite(s.qd[e, b])
         for i in range(self.map_n):
             bad = bad or non_finite(s.world_x[e, i])
+        for i in range(self.nm):      # a diverged controller (tanh(nan)) before the clipped motors hide it
+            bad = bad or non_finite(self.io.y[e, i])
         return bad
 
     @ti.func

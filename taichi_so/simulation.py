@@ -265,7 +265,7 @@ class Simulation:
         for e in np.nonzero(frozen)[0]:
             if int(e) not in self.diverged:
                 self.diverged[int(e)] = int(at[e])
-                warnings.warn(f"env {e} diverged (non-finite state) at control step {at[e]} "
+                warnings.warn(f"env {e} diverged (non-finite state or motor output) at control step {at[e]} "
                               f"(t = {at[e] * self.dt:.4g} s); it is frozen, the other envs go on",
                               RuntimeWarning, stacklevel=3)
 

@@ -94,7 +94,7 @@ def test_diverging_env_is_frozen_and_reported_while_others_go_on():
     # env 1: a 1 g ball on a rope of 1e9 N/m at h = 1 ms (h^2 k / m = 1e6): the explicit spring explodes
     params = {"mass": [1.0, 0.001], "rope_k": [0.0, 1e9], "height": [0.05, 2.5]}
     sim = ts.Simulation("sphere", envs=2, controller="constant", params=params)
-    with pytest.warns(RuntimeWarning, match=r"env 1 diverged \(non-finite state\) at control step \d+"):
+    with pytest.warns(RuntimeWarning, match=r"env 1 diverged \(non-finite state or motor output\) at control step \d+"):
         out = sim.run(steps=300, record=("base",))
     assert list(sim.diverged) == [1]
     step = sim.diverged[1]
@@ -109,3 +109,13 @@ def test_diverging_env_is_frozen_and_reported_while_others_go_on():
     more = sim.run(steps=10, record=("base",))     # runs on; the frozen env stays frozen
     assert np.all(np.isfinite(more["base_pos"][:, 0]))
     assert sim.snapshot()["step"][1] == step
+
+
+def test_diverging_controller_is_reported_even_when_the_motors_clip_it():
+    # env 1's C holds a NaN: y = tanh(nan) while the motor's clipping would keep the physics finite
+    C = np.zeros((2, 2, 2))
+    C[1, 0, 0] = np.nan
+    sim = ts.Simulation("twowheeled", envs=2, controller=ts.controllers.Linear(C=C))
+    with pytest.warns(RuntimeWarning, match=r"env 1 diverged \(non-finite state or motor output\) at control step 1 "):
+        sim.run(steps=5, record=())
+    assert list(sim.diverged) == [1]
