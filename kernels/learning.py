@@ -31,7 +31,7 @@ RULES = ("ulr", "homeokinesis")
 
 # Parameters the kernel reads on every call (per-env f64 fields named p_<name>). The initial
 # state parameters (c_init, h_init, a_init, s_init) are applied by the Python side only.
-KERNEL_PARAMS = ("eps", "eps_A", "beta", "s4avg", "learning", "learn_model", "delta_x", "warmup",
+KERNEL_PARAMS = ("eps", "eps_A", "beta", "s4avg", "learning", "learn_model", "delta_x", "clip_dx", "warmup",
                  "clip_C", "clip_h", "clip_model", "damping", "c_native", "reg", "reward_gain",
                  "reward_tau", "zeta_max")
 
@@ -193,16 +193,38 @@ class LearningKernel:
 
     # -- the learning rules ------------------------------------------------------------------
     @ti.func
+    def propagate(self, e):
+        """δx₊ = clip(L δx + ξ, clip_dx) with L = A G′ C + S: the perturbation δx carried one
+        step forward through the model of the loop, plus the new model error (PiMax, τ = 2)."""
+        n, m = ti.static(self.ns, self.nm)
+        for i in range(m):
+            for j in range(n):
+                self.bn[e, j] = self.C[e, i, j] * self.dx[e, j]
+            self.dz[e, i] = self.gp[e, i] * self.tree_n(e)          # G′ C δx (scratch)
+        cd = self.p_clip_dx[e]
+        for j in range(n):
+            for i in range(m):
+                self.bm[e, i] = self.A[e, j, i] * self.dz[e, i]
+            ag = self.tree_m(e)
+            for k in range(n):
+                self.bn[e, k] = self.S[e, j, k] * self.dx[e, k]
+            self.dxp[e, j] = clip((ag + self.tree_n(e)) + self.xi[e, j], cd)
+
+    @ti.func
     def ulr(self, e):
         n, m = ti.static(self.ns, self.nm)
-        if self.p_delta_x[e] == 0.0:
-            for j in range(n):
-                self.dx[e, j] = self.xbar1[e, j] - self.xbar2[e, j]
+        mode = self.p_delta_x[e]
+        for j in range(n):
+            if mode == 0.0 or mode == 2.0:
+                self.dx[e, j] = self.xbar1[e, j] - self.xbar2[e, j]    # measured sensor change
+            else:
+                self.dx[e, j] = self.xi1[e, j]                        # previous model error
+            if mode == 0.0:
                 self.dxp[e, j] = self.xn[e, j] - self.xbar1[e, j]
-        else:
-            for j in range(n):
-                self.dx[e, j] = self.xi1[e, j]
+            elif mode == 1.0:
                 self.dxp[e, j] = self.xi[e, j]
+        if mode >= 2.0:
+            self.propagate(e)
         eps, beta = self.p_eps[e], self.p_beta[e]
         for i in range(m):
             for j in range(n):

@@ -200,7 +200,10 @@ LEARNING_PARAMS = {
     "s_init": Param(0.0, -100.0, 100.0, "initial S = s_init·I"),
     "learning": Param(1.0, 0.0, 1.0, "0 = off: no parameter update at all", integer=True),
     "learn_model": Param(1.0, 0.0, 1.0, "0 = freeze the forward model A, S, b", integer=True),
-    "delta_x": Param(0.0, 0.0, 1.0, "ULR δx: 0 = one-step sensor change, 1 = prediction error", integer=True),
+    "delta_x": Param(0.0, 0.0, 3.0, "ULR (δx, δx₊): 0 = measured one-step sensor changes; 1 = model errors "
+                                    "(ξ_{k-1}, ξ_k); 2 = sensor change, δx₊ = L δx + ξ propagated through the "
+                                    "model; 3 = PiMax: δx = ξ_{k-1}, δx₊ = L δx + ξ", integer=True),
+    "clip_dx": Param(0.0, 0.0, 1e6, "clip of the propagated δx₊ (delta_x 2, 3; 0 = none; LPZRobots PiMax 0.1)"),
     "warmup": Param(2.0, 0.0, 2.0 ** 31 - 1, "no updates while the call count k < warmup", integer=True),
     "clip_C": Param(0.0, 0.0, 1e6, "elementwise clipping of ΔC (0 = none; LPZRobots 0.05)"),
     "clip_h": Param(0.0, 0.0, 1e6, "elementwise clipping of Δh (0 = none; LPZRobots 0.05)"),

@@ -38,7 +38,8 @@ DEFAULTS = {
     "s_init": 0.0,       # S = s_init·I
     "learning": 1.0,     # 0 = no parameter update at all
     "learn_model": 1.0,  # 0 = freeze A, S, b
-    "delta_x": 0.0,      # 0 = one-step sensor change, 1 = prediction error
+    "delta_x": 0.0,      # 0 = sensor changes, 1 = model errors, 2 / 3 = δx₊ propagated (see ulr_increments)
+    "clip_dx": 0.0,      # clip of the propagated δx₊ (0 = none)
     "warmup": 2.0,       # no updates while k < warmup
     "clip_C": 0.0,       # elementwise clipping of ΔC (0 = none)
     "clip_h": 0.0,       # ... of Δh
@@ -114,14 +115,23 @@ def model_error(A, S, b, x1, x2, y1):
     return x2 - (A @ y1 + S @ x1 + b)
 
 
-def ulr_increments(C, h, A, xi, xi1, x0, x1, x2, y1, eps, beta, delta_x):
-    """ULR, Eqs. 8–11: (1/ε)ΔC = δy δxᵀ − (γ⊙y) xᵀ, (1/ε)Δh = −γ⊙y."""
+def ulr_increments(C, h, A, xi, xi1, x0, x1, x2, y1, eps, beta, delta_x, S=None, clip_dx=0.0):
+    """ULR, Eqs. 8–11: (1/ε)ΔC = δy δxᵀ − (γ⊙y) xᵀ, (1/ε)Δh = −γ⊙y.
+    delta_x: 0 (δx, δx₊) = (x1 − x0, x2 − x1); 1 = (ξ_{k−1}, ξ); 2 = (x1 − x0, L δx + ξ);
+    3 = (ξ_{k−1}, L δx + ξ), with L = A G′ C + S (S = 0 if not given) and δx₊ clipped by clip_dx."""
     z = C @ x1 + h
     g_prime = 1.0 - np.tanh(z) ** 2
-    if delta_x == 0:
-        dx, dx_plus = x1 - x0, x2 - x1          # one-step sensor changes
+    if delta_x in (0, 2):
+        dx = x1 - x0                            # one-step sensor change
     else:
-        dx, dx_plus = xi1, xi                   # prediction errors ξ_{k-1}, ξ_k
+        dx = xi1                                # previous prediction error ξ_{k-1}
+    if delta_x == 0:
+        dx_plus = x2 - x1
+    elif delta_x == 1:
+        dx_plus = xi
+    else:
+        S = np.zeros((len(x1), len(x1))) if S is None else S
+        dx_plus = clip(A @ (g_prime * (C @ dx)) + S @ dx + xi, clip_dx)
     dy = g_prime * (A.T @ dx_plus)              # δy = Jᵀ δx₊, J = A G′
     dz = C @ dx                                 # δz = C δx
     gamma = 2.0 * beta * dy * dz                # γ = 2β δy ⊙ δz
@@ -218,7 +228,7 @@ class ReferenceController:
             xi = model_error(A, S, b, x1, x2, y1)
             if self.rule == "ulr":
                 q = ulr_increments(C, h, A, xi, s["xi1"], x0, x1, x2, y1,
-                                   p["eps"], p["beta"], p["delta_x"])
+                                   p["eps"], p["beta"], p["delta_x"], S=S, clip_dx=p["clip_dx"])
             else:
                 q = homeokinesis_increments(C, h, A, xi, x1, y1, p["eps"], p["reg"], p["zeta_max"])
             dC, dh = q["dC"], q["dh"]

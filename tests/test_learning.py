@@ -70,6 +70,38 @@ def test_kernel_agrees_with_reference(rule, n, m):
     assert not np.array_equal(out["C"][T_REF // 2], out["C"][T_REF // 2 - 1])
 
 
+def test_propagated_delta_x_agrees_with_reference():
+    """delta_x 2 (sensor change, δx₊ = L δx + ξ) and 3 (PiMax: model error, propagated),
+    with and without the clip of δx₊ and with a learned S, against the reference."""
+    T = 4000
+    x, r = _stream(T, 2, seed=5)
+    p = {"eps": 0.05, "eps_A": 0.1, "c_init": 1.1, "h_init": 0.05, "s_init": 0.1,
+         "delta_x": [2, 3, 3], "clip_dx": [0.0, 0.0, 0.1], "s4avg": [1, 2, 1]}
+    out = ts.replay("ulr", x, p, rewards=r, m=2)
+    ref = reference_replay("ulr", x, p, rewards=r, m=2)
+    for key in KEYS:
+        d = float(np.max(np.abs(out[key] - ref[key])) / max(1.0, np.max(np.abs(ref[key]))))
+        assert d < 1e-12, (key, d)
+    assert np.abs(out["C"][-1] - out["C"][0]).max() > 0.05
+    plain = reference_replay("ulr", x, dict(p, delta_x=[0, 1, 1]), rewards=r, m=2)
+    for e in range(3):     # the propagation changes the run, and so does the clip
+        assert not np.allclose(plain["C"][-1, e], ref["C"][-1, e])
+    assert not np.allclose(ref["C"][-1, 1], ref["C"][-1, 2])
+
+
+def test_propagated_delta_x_is_bitwise_mirror_equivariant():
+    mm = _mirror_map(2, 2, 1.0)
+    x, r = _stream(2000, 2, seed=8)
+    x[:, 1] = mirror_vector(x[:, 0], mm.sensor_partner, mm.sensor_sign)
+    r[:, 1] = r[:, 0]
+    p = {"eps": 0.05, "delta_x": 3, "clip_dx": 0.1, "s_init": 0.1, "h_init": 0.0}
+    out = ts.replay("ulr", x, p, rewards=r, m=2, mirror=mm)
+    assert np.abs(out["C"][-1, 0] - out["C"][0, 0]).max() > 0.05
+    mirrored = _mirror_out(out, 0, mm)
+    for key in KEYS:
+        assert np.array_equal(mirrored[key], out[key][:, 1]), key
+
+
 # -- mirror equivariance -----------------------------------------------------------------------
 
 def _mirror_map(n, m, sign):
