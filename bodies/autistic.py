@@ -5,6 +5,9 @@ rail whose measured rate x follows the commanded rate y linearly,
 
 with world noise xi ~ xi_strength * U(-1, 1). No rigid bodies are simulated, so a batch of 10^4
 envs sweeps c in one launch. Its symmetry is forward-backward, x -> -x (mirror plane 'x').
+With channels = n > 1 it is n such wheels, uncoupled: an ideal plant x' = a y + xi in n
+dimensions, against which a learning rule can be checked without any body (two channels are
+an idealised TWOWHEELED).
 """
 import numpy as np
 
@@ -17,10 +20,12 @@ PARAMS = {
     "a": Param(1.0, -10.0, 10.0, "hardware constant: measured rate per commanded rate"),
     "xi": Param(0.0, 0.0, 10.0, "world noise strength: xi ~ xi*U(-1, 1) per step"),
     "x0": Param(0.0, -10.0, 10.0, "initial wheel rate"),
+    "channels": Param(1, 1, 64, "number of independent channels (wheels)", integer=True),
 }
 
 
 def build(p, b):
     b.base("rail", mass=1.0, inertia=np.eye(3), floating=False)
-    b.map_world(1, gain=p["a"], noise=p["xi"], x0=p["x0"])
+    n = int(p["channels"])
+    b.map_world(n, gain=p["a"], noise=p["xi"], x0=p["x0"])
     b.mirror("x")
