@@ -18,6 +18,7 @@ def load(name):
     return importlib.import_module(f"{__name__}.{name}")
 
 
-def summary(name):
-    doc = (load(name).__doc__ or "").strip().splitlines()
-    return doc[0] if doc else ""
+def summary(name, width=110):
+    """The first paragraph of the script's docstring on one line, cut to `width` characters."""
+    text = " ".join((load(name).__doc__ or "").strip().split("\n\n")[0].split())
+    return text if len(text) <= width else text[: width - 3].rsplit(" ", 1)[0] + "..."

@@ -4,7 +4,7 @@ of each under a simple controller, written to figures/out/.
 Segments are drawn as the kinematic tree (lines between joint origins), contact spheres as
 circles scaled by their radius. Map worlds (the autistic vehicle) have no geometry.
 
-    python figures/bodies.py [--bodies twowheeled hexapod ...] [--seconds 4] [--frames 40]
+    python figures/bodies.py [--bodies twowheeled hexapod ...] [--seconds 4] [--frames 40] [--smoke]
 """
 import argparse
 import os
@@ -65,7 +65,10 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=4.0)
     ap.add_argument("--frames", type=int, default=40)
     ap.add_argument("--out", default=OUT)
+    ap.add_argument("--smoke", action="store_true", help="one body, 0.2 s, 2 frames (for the tests)")
     args = ap.parse_args(argv)
+    if args.smoke:
+        args.bodies, args.seconds, args.frames = ["twowheeled"], 0.2, 2
     return gallery(args.bodies, args.seconds, args.frames, args.out)
 
 

@@ -184,15 +184,18 @@ def cmd_sweep(args):
                   progress=Progress(sim))
     half = out["time"].shape[0] // 2
     dt = sim.dt * args.record_every
-    labels, m = metrics.classify(out["base_pos"][half:, :, :2], out["x"][half:], dt)
+    labels, m = metrics.classify(out["base_pos"][half:, :, :2],
+                                 metrics.motion(out["base_vel"][half:], out["base_angvel"][half:]), dt)
     rows = []
     for e in range(envs):
         row = {n: float(grid[n][e]) for n in names}
         row.update(env=e, seed_index=e % args.seeds, pattern=labels[e], speed=float(m["speed"][e]),
                    recurrence=float(m["recurrence"][e]), periodicity=float(m["periodicity"][e]),
-                   period_s=float(m["period"][e]), extent=float(metrics.extent(out["base_pos"][half:, e:e + 1, :2])[0]))
+                   period_s=float(m["period"][e]), extent=float(m["extent"][e]),
+                   elongation=float(m["elongation"][e]), turn_rate=float(m["turn_rate"][e]))
         if "C" in out and out["C"].shape[-2:] == (2, 2):
             row["so2_index"] = float(metrics.so2_index(out["C"][half:, e:e + 1])[0])
+            row["rotation_angle"] = float(metrics.rotation_angle(out["C"][half:, e]).mean())
         rows.append(row)
     os.makedirs(args.out, exist_ok=True)
     summary = dict(body=args.body, controller=controller, grid={n: sorted(set(map(float, grid[n]))) for n in names},
@@ -218,7 +221,10 @@ def cmd_figure(args):
         mod = figures.load(args.name)
     except ValueError as err:
         raise SystemExit(f"taichi-so: {err}") from None
-    mod.main((["--smoke"] if args.smoke else []) + (["--out", args.out] if args.out else []))
+    from . import init
+
+    init(threads=args.threads)
+    mod.main((["--smoke"] if args.smoke else []) + (["--out", args.out] if args.out else []) + args.script_args)
     return 0
 
 
@@ -316,11 +322,15 @@ def build_parser():
     sw.add_argument("--threads", type=positive_int, default=None)
     sw.add_argument("--out", default="out/sweep")
     sw.set_defaults(func=cmd_sweep)
-    fg = sub.add_parser("figure", help="run a figure script (see --list)")
+    fg = sub.add_parser("figure", help="run a figure script (see --list)",
+                        description="Run a figure script. Options after NAME go to the script "
+                                    "(e.g. --seeds K --seconds S --seed N; `taichi-so figure NAME -h`).")
     fg.add_argument("name", nargs="?")
     fg.add_argument("--list", action="store_true", help="list the figure scripts")
     fg.add_argument("--smoke", action="store_true", help="a few seconds, small batches")
     fg.add_argument("--out", help="output directory (default figures/out)")
+    fg.add_argument("--threads", type=positive_int, default=None, help="CPU threads (default: all cores)")
+    fg.add_argument("script_args", nargs=argparse.REMAINDER, help="options passed on to the script")
     fg.set_defaults(func=cmd_figure)
     an = sub.add_parser("animate", help="write a GIF (or MP4) of a run log: 3-D body and its trace")
     an.add_argument("log", help="a run.npz written by taichi-so run")

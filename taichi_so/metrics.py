@@ -2,21 +2,43 @@
 
 All functions take recorded arrays shaped (time, env, ...) and return one value per env.
 They measure the paper's claims without looking at plots:
-  so2_index          how close C is to a scaled rotation (0 = exactly SO(2) up to scale)
+  so2_index          how close C is to a scaled rotation rho R(alpha) (0 = exactly)
+  rotation_angle     the alpha of that rotation (0: C is a multiple of I, no rotation at all)
   extent             the radius of the region the base visits
   recurrence         how much of the recent path lies on the path drawn before (1 = a closed,
                      repeating pattern; small = wandering)
-  periodicity        the strongest autocorrelation peak of the sensors and its lag
+  elongation         sqrt of the ratio of the principal variances of the path (1 = isotropic,
+                     large = organised along a line)
+  periodicity        the strongest autocorrelation peak of a signal and its lag
   irregularity       1 - periodicity: near 1 for irregular, near 0 for periodic signals
-  classify           a pattern label per env from these numbers
+  motion             the planar speed and yaw rate of the base, the signals classify reads
+  classify           a pattern label per env from these numbers (thresholds in THRESHOLDS)
 """
 from __future__ import annotations
 
 import numpy as np
 
+# Fixed before the figures were judged; the figure scripts write them next to their results.
+# `steady` was calibrated on a known answer: the fixed SO(2) controller's circle under 0.1
+# sensor noise (1-s yaw-rate fluctuations of about 30% of the mean) must count as a circle.
+THRESHOLDS = dict(
+    rest_speed=0.01,        # m/s: mean speed below this is 'rest' (or 'spin' if it turns)
+    spin_rate=0.1,          # rad/s: mean |yaw rate| above this at rest is 'spin'
+    smooth_s=1.0,           # s: the motion signals are averaged over this window first
+    steady=0.5,             # smoothed speed and yaw rate whose std is below this fraction of
+                            # their mean magnitude are constant ('circle'/'straight')
+    steady_floor=0.1,       # ... the magnitudes count as at least 0.1 m/s and 0.1 rad/s; a steady
+                            # motion turning slower than 0.1 rad/s on average is 'straight'
+    periodic=0.7,           # autocorrelation peak above this is a periodic signal
+    recurrent=0.5,          # half the late path on the earlier path: a closed pattern
+    aligned=3.0,            # elongation above this: organised along a line
+)
+LABELS = ("rest", "spin", "circle", "straight", "circular pattern", "aligned pattern", "irregular")
+
 
 def so2_index(C):
-    """(|C11 - C22| + |C12 + C21|) / ||C||_F for 2 x 2 matrices C (..., 2, 2), averaged over time."""
+    """(|C11 - C22| + |C12 + C21|) / ||C||_F for 2 x 2 matrices C (time, env, 2, 2), averaged over
+    time. Note that c*I is a rotation by 0 and scores 0: read it with rotation_angle."""
     C = np.asarray(C)
     num = np.abs(C[..., 0, 0] - C[..., 1, 1]) + np.abs(C[..., 0, 1] + C[..., 1, 0])
     den = np.sqrt((C ** 2).sum(axis=(-1, -2))) + 1e-300
@@ -24,7 +46,7 @@ def so2_index(C):
 
 
 def rotation_angle(C):
-    """The angle alpha of C ~ rho R(alpha) (time x env)."""
+    """The angle alpha of the rotation part of C ~ rho R(alpha), same leading axes as C."""
     C = np.asarray(C)
     return np.arctan2(C[..., 1, 0] - C[..., 0, 1], C[..., 0, 0] + C[..., 1, 1])
 
@@ -35,41 +57,89 @@ def extent(xy):
     return np.linalg.norm(xy - xy.mean(axis=0), axis=-1).max(axis=0)
 
 
+def elongation(xy):
+    """sqrt(lambda_max / lambda_min) of the covariance of the path (time, env, 2)."""
+    d = np.asarray(xy) - np.asarray(xy).mean(axis=0)
+    cxx, cyy, cxy = (d[..., 0] ** 2).mean(0), (d[..., 1] ** 2).mean(0), (d[..., 0] * d[..., 1]).mean(0)
+    tr, det = cxx + cyy, cxx * cyy - cxy ** 2
+    disc = np.sqrt(np.maximum(tr ** 2 / 4 - det, 0.0))
+    lmax, lmin = tr / 2 + disc, np.maximum(tr / 2 - disc, 0.0)
+    return np.sqrt(lmax / np.maximum(lmin, 1e-12 * np.maximum(lmax, 1e-300)))
+
+
+def _path_cells(p, cell):
+    """Grid cells (int64 keys) touched by the polyline p (N, 2), sampled at cell / 2."""
+    seg = np.diff(p, axis=0)
+    n = np.maximum(np.ceil(np.linalg.norm(seg, axis=1) / (0.5 * cell)).astype(int), 1)
+    idx = np.repeat(np.arange(len(seg)), n)
+    frac = np.concatenate([np.arange(k) / k for k in n]) if len(seg) else np.zeros(0)
+    pts = np.concatenate([p[idx] + frac[:, None] * seg[idx], p[-1:]])
+    ij = np.floor(pts / cell).astype(np.int64)
+    return ij
+
+
+def _key(ij):
+    return ij[:, 0] * 4_000_037 + ij[:, 1]
+
+
 def recurrence(xy, split=0.5, tol=None):
-    """Fraction of the points of the second part of the path (time, env, 2) that lie within
-    `tol` (default 5% of the extent, at least 5 cm) of a point of the first part."""
-    xy = np.asarray(xy)
+    """Fraction of the points of the second part of the path (time, env, 2) that come within
+    about `tol` (default 5% of the extent, at least 5 cm) of the path drawn in the first part.
+    Distances are measured on a grid of cell tol: a point counts if the earlier path touches
+    its cell or one of the 8 around it (so the effective tolerance is between tol and 2.8 tol)."""
+    xy = np.asarray(xy, dtype=float)
     n = xy.shape[0]
     k = int(n * split)
     out = np.zeros(xy.shape[1])
+    if k < 2 or n - k < 1:
+        return out
     for e in range(xy.shape[1]):
-        a, b = xy[:k, e], xy[k:, e]
         t = tol if tol is not None else max(0.05, 0.05 * extent(xy[:, e:e + 1])[0])
-        d = np.sqrt(((b[:, None, :] - a[None, :, :]) ** 2).sum(-1)).min(axis=1)
-        out[e] = (d < t).mean()
+        seen = np.unique(_key(_path_cells(xy[:k, e], t)))
+        ij = np.floor(xy[k:, e] / t).astype(np.int64)
+        hit = np.zeros(len(ij), dtype=bool)
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                hit |= np.isin(_key(ij + np.array([di, dj])), seen)
+        out[e] = hit.mean()
     return out
 
 
 def autocorrelation(x, max_lag):
-    """Normalised autocorrelation of x (time, env, ch) for lags 0..max_lag, averaged over channels."""
+    """Normalised autocorrelation of x (time, env, ch) for lags 0..max_lag, averaged over
+    channels (each lag's products summed over the overlap, divided by the overlap length)."""
     x = np.asarray(x, dtype=float)
+    if x.ndim == 2:
+        x = x[..., None]
     x = x - x.mean(axis=0)
-    var = (x ** 2).mean(axis=0) + 1e-300
     n = x.shape[0]
-    ac = np.array([((x[: n - L] * x[L:]).mean(axis=0) / var).mean(axis=-1) for L in range(max_lag + 1)])
-    return ac  # (lags, env)
+    max_lag = min(max_lag, n - 1)
+    var = (x ** 2).mean(axis=0) + 1e-300
+    size = 1 << int(np.ceil(np.log2(2 * n)))
+    f = np.fft.rfft(x, n=size, axis=0)
+    acov = np.fft.irfft(f * np.conj(f), n=size, axis=0)[: max_lag + 1]
+    acov /= (n - np.arange(max_lag + 1))[:, None, None]
+    return (acov / var).mean(axis=-1)  # (lags, env)
 
 
 def periodicity(x, min_lag, max_lag):
-    """(peak, lag): the highest autocorrelation at a local maximum with min_lag <= lag <= max_lag."""
+    """(peak, lag): the autocorrelation peak of the period of x: among the local maxima with
+    min_lag <= lag < max_lag, the first one that reaches 90% of the highest (so a periodic
+    signal reports its period, not a multiple of it)."""
     ac = autocorrelation(x, max_lag)
-    peaks, lags = np.zeros(ac.shape[1]), np.zeros(ac.shape[1], dtype=int)
-    for e in range(ac.shape[1]):
-        a = ac[:, e]
-        cand = [L for L in range(max(min_lag, 1), max_lag) if a[L] >= a[L - 1] and a[L] >= a[L + 1]]
-        if cand:
-            L = max(cand, key=lambda L: a[L])
-            peaks[e], lags[e] = a[L], L
+    E = ac.shape[1]
+    peaks, lags = np.zeros(E), np.zeros(E, dtype=int)
+    lo = max(min_lag, 1)
+    if ac.shape[0] < lo + 2:
+        return peaks, lags
+    a = ac[lo - 1:]
+    is_max = (a[1:-1] >= a[:-2]) & (a[1:-1] >= a[2:])
+    cand = np.where(is_max, a[1:-1], -np.inf)
+    best = cand.max(axis=0)
+    ok = np.isfinite(best)
+    first = np.argmax(cand >= np.where(best > 0, 0.9 * best, best)[None, :], axis=0)
+    peaks[ok] = cand[first, np.arange(E)][ok]
+    lags[ok] = first[ok] + lo
     return peaks, lags
 
 
@@ -77,22 +147,52 @@ def irregularity(x, min_lag, max_lag):
     return 1.0 - periodicity(x, min_lag, max_lag)[0]
 
 
-def classify(xy, x, dt, min_period=1.0, max_period=60.0):
-    """A coarse pattern label per env: 'rest', 'circle' (steady sensors, curved path),
-    'straight', 'limit cycle' (periodic sensors and a recurring bounded path) or 'irregular'."""
-    xy, x = np.asarray(xy), np.asarray(x)
+def smooth(x, window):
+    """Moving average of x (time, ...) over `window` samples (valid part only)."""
+    x = np.asarray(x, dtype=float)
+    w = int(max(1, min(window, x.shape[0])))
+    c = np.cumsum(np.concatenate([np.zeros((1,) + x.shape[1:]), x]), axis=0)
+    return (c[w:] - c[:-w]) / w
+
+
+def motion(base_vel, base_angvel):
+    """(time, env, 2): planar speed [m/s] and yaw rate [rad/s] of the base: the physical,
+    noise-free description of a planar pattern that classify reads."""
+    v, w = np.asarray(base_vel), np.asarray(base_angvel)
+    return np.stack([np.linalg.norm(v[..., :2], axis=-1), w[..., 2]], axis=-1)
+
+
+def classify(xy, signals, dt, min_period=1.0, max_period=60.0):
+    """A coarse pattern label per env from the path xy (time, env, 2) and the motion signals
+    (time, env, 2) of `motion` (planar speed, yaw rate) recorded every dt seconds. The signals
+    are first averaged over THRESHOLDS['smooth_s']. In this order:
+      rest / spin       mean speed below rest_speed; 'spin' if it turns on the spot
+      circle/straight   steady speed and yaw rate (std < steady x mean magnitude);
+                        'circle' if it turns (mean |yaw rate| > steady_floor), else 'straight'
+      circular pattern  periodic motion and a recurrent, not elongated path
+      aligned pattern   periodic motion on an elongated path (a wiggle organised along a line)
+      irregular         everything else
+    Returns (labels, numbers) with the numbers behind the labels."""
+    xy, x = np.asarray(xy), np.asarray(signals)
+    T = THRESHOLDS
     speed = np.linalg.norm(np.diff(xy, axis=0), axis=-1).mean(axis=0) / dt
-    steady = x.std(axis=0).max(axis=-1) < 0.01
-    peak, lag = periodicity(x, int(min_period / dt), min(int(max_period / dt), x.shape[0] // 2 - 2))
+    turn = np.abs(x[..., 1]).mean(axis=0)
+    xs = smooth(x, round(T["smooth_s"] / dt))
+    motion_variation = (xs.std(axis=0) / np.maximum(np.abs(xs.mean(axis=0)), T["steady_floor"])).max(axis=-1)
+    peak, lag = periodicity(xs, int(min_period / dt), min(int(max_period / dt), xs.shape[0] // 2 - 2))
     rec = recurrence(xy)
+    elong = elongation(xy)
     labels = []
     for e in range(xy.shape[1]):
-        if speed[e] < 0.01:
-            labels.append("rest")
-        elif steady[e]:
-            labels.append("circle" if rec[e] > 0.5 else "straight")
-        elif peak[e] > 0.7 and rec[e] > 0.5:
-            labels.append("limit cycle")
+        if speed[e] < T["rest_speed"]:
+            labels.append("spin" if turn[e] > T["spin_rate"] else "rest")
+        elif motion_variation[e] < T["steady"]:
+            labels.append("circle" if abs(xs[:, e, 1].mean()) > T["steady_floor"] else "straight")
+        elif peak[e] > T["periodic"] and rec[e] > T["recurrent"] and elong[e] < T["aligned"]:
+            labels.append("circular pattern")
+        elif peak[e] > T["periodic"] and elong[e] > T["aligned"]:
+            labels.append("aligned pattern")
         else:
             labels.append("irregular")
-    return labels, dict(speed=speed, steady=steady, periodicity=peak, period=lag * dt, recurrence=rec)
+    return labels, dict(speed=speed, turn_rate=turn, motion_variation=motion_variation, periodicity=peak,
+                        period=lag * dt, recurrence=rec, elongation=elong, extent=extent(xy))
