@@ -257,7 +257,7 @@ def cmd_params(args):
 
 class Parser(argparse.ArgumentParser):
     def error(self, message):
-        self.exit(2, f"taichi-so: {message} (see taichi-so {self.prog.split()[-1]} --help)\n")
+        self.exit(2, f"taichi-so: {message} (see {self.prog} --help)\n")
 
 
 def positive_int(text):
@@ -323,15 +323,18 @@ def build_parser():
     sw.add_argument("--out", default="out/sweep")
     sw.set_defaults(func=cmd_sweep)
     fg = sub.add_parser("figure", help="run a figure script (see --list)",
-                        description="Run a figure script. Options after NAME go to the script "
-                                    "(e.g. --seeds K --seconds S --seed N; `taichi-so figure NAME -h`).")
+                        description="Run a figure script. Options this command does not know go to the "
+                                    "script (e.g. --seeds K --seconds S --seed N; `taichi-so figure NAME --help`).",
+                        add_help=False)
+    fg.add_argument("-h", "--help", action="store_true", help="this help, or the script's with NAME")
     fg.add_argument("name", nargs="?")
     fg.add_argument("--list", action="store_true", help="list the figure scripts")
     fg.add_argument("--smoke", action="store_true", help="a few seconds, small batches")
     fg.add_argument("--out", help="output directory (default figures/out)")
     fg.add_argument("--threads", type=positive_int, default=None, help="CPU threads (default: all cores)")
-    fg.add_argument("script_args", nargs=argparse.REMAINDER, help="options passed on to the script")
+
     fg.set_defaults(func=cmd_figure)
+    p.figure_parser = fg
     an = sub.add_parser("animate", help="write a GIF (or MP4) of a run log: 3-D body and its trace")
     an.add_argument("log", help="a run.npz written by taichi-so run")
     an.add_argument("--out", help="output file (default: next to the log, .gif; .mp4 needs ffmpeg)")
@@ -349,7 +352,16 @@ def build_parser():
 
 
 def main(argv=None):
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if args.cmd == "figure":
+        args.script_args = extra + (["--help"] if args.help and args.name else [])
+        if args.help and not args.name:
+            print(parser.figure_parser.format_help())
+            return 0
+    elif extra:
+        print(f"taichi-so: unrecognized arguments: {' '.join(extra)} (see taichi-so {args.cmd} --help)", file=sys.stderr)
+        return 2
     try:
         return args.func(args)
     except TaichiSOError as err:

@@ -65,6 +65,8 @@ def test_restart_from_snapshot_twice_is_identical(tmp_path):
     (["run", "twowheeled", "--seconds", "1", "--set", "wheelsize=1"], "unknown parameter 'wheelsize'"),
     (["run", "walker"], "unknown body 'walker'"),
     (["sweep", "twowheeled", "--grid", "wheel_size=1:2"], "--grid wheel_size=1:2: expected name=a:b:n"),
+    (["run", "twowheeled", "--bogus"], "unrecognized arguments: --bogus (see taichi-so run --help)"),
+    (["figure", "fig4_learning_rates", "--seeds", "0"], "--seeds must be >= 1"),
 ])
 def test_bad_arguments_give_one_line_errors(argv, needle, capsys, tmp_path):
     try:
