@@ -7,7 +7,6 @@ Each vehicle has its own two wheel sensors and motors (channels 2k, 2k+1 = left,
 of vehicle k); with the fixed wiring C = c*I every neuron sees only its own wheel: the control
 is fully decentralised, and the vehicles interact only through the physical coupling.
 """
-import numpy as np
 
 from taichi_so.builder import Material, capsule_inertia, sphere_inertia
 from taichi_so.params import Param

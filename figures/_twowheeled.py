@@ -142,6 +142,8 @@ def condition_summary(res, envs, seeds):
         if k in res:
             med[k] = float(np.nanmedian(np.asarray(res[k], dtype=float)[idx]))
     out = dict(seeds=int(len(idx)), labels=counts, median=med)
+    if "rotation_angle" in res:
+        med["abs_rotation_angle"] = float(np.nanmedian(np.abs(np.asarray(res["rotation_angle"], dtype=float)[idx])))
     if "C_mean" in res:
         out["C_mean_env0"] = np.round(res["C_mean"][idx[0]], 4).tolist()
         out["h_mean_env0"] = np.round(res["h_mean"][idx[0]], 4).tolist()
@@ -180,6 +182,20 @@ def plot_path(ax, xy, title, start=None, mark_window=True):
     ax.set_title(title, fontsize=9)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
+
+
+def label_bars(ax, conditions, keys=None, title="pattern of the last third (blue in the paths)"):
+    """Stacked bars of the label counts of each condition (condition_summary's 'labels')."""
+    keys = list(conditions) if keys is None else keys
+    labs = sorted({lab for k in keys for lab in conditions[k]["labels"]})
+    bottom = np.zeros(len(keys))
+    for lab in labs:
+        n = np.array([conditions[k]["labels"].get(lab, 0) for k in keys])
+        ax.bar(range(len(keys)), n, bottom=bottom, label=lab)
+        bottom += n
+    ax.set_xticks(range(len(keys)), keys, rotation=45, ha="right", fontsize=7)
+    ax.set(ylabel="seeds", title=title)
+    ax.legend(fontsize=7)
 
 
 def write(out_dir, name, res, fig=None):

@@ -9,7 +9,6 @@ circles scaled by their radius. Map worlds (the autistic vehicle) have no geomet
 import argparse
 import os
 
-import numpy as np
 
 import taichi_so as ts
 from taichi_so.plots import draw_body as draw

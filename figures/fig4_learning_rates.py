@@ -16,7 +16,6 @@ always the first seed).
 """
 import argparse
 
-import numpy as np
 
 from taichi_so.figures import _twowheeled as tw
 
@@ -80,16 +79,7 @@ def plot(out, start, so2_out, so2_start, rows, conditions):
     e = rows["propagated eps=0.001"].start
     tw.plot_path(ax[2, 1], xy[start:, e], f"propagated eps=0.001, env {e}: last third only")
     tw.plot_path(ax[2, 2], so2_out["base_pos"][:, 0, :2], "fixed SO(2): C = 1.5 R(0.15), h = 0.2, env 0", so2_start)
-    keys = list(conditions)
-    labs = sorted({lab for c in conditions.values() for lab in c["labels"]})
-    bottom = np.zeros(len(keys))
-    for lab in labs:
-        n = np.array([conditions[k]["labels"].get(lab, 0) for k in keys])
-        ax[2, 3].bar(range(len(keys)), n, bottom=bottom, label=lab)
-        bottom += n
-    ax[2, 3].set_xticks(range(len(keys)), keys, rotation=45, ha="right", fontsize=7)
-    ax[2, 3].set(ylabel="seeds", title="pattern of the last third (blue in the paths)")
-    ax[2, 3].legend(fontsize=7)
+    tw.label_bars(ax[2, 3], conditions)
     return fig
 
 

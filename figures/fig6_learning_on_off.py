@@ -12,8 +12,8 @@ mean w, std v, std w), plus its label (metrics.classify). Two phases differ when
 Counted per seed and off-phase:
   spin-off   the off phase differs from the on phase before it, and the off phase is regular
              (label 'circle', 'circular pattern' or 'aligned pattern')
-  return     the on phase after is closer to the on phase before than the off phase was,
-             and d(on after, on before) < DIFFER
+  return     the off phase differed from the on phase before (d > DIFFER) and the on phase
+             after is back: d(on after, on before) < DIFFER
   in CP      the on phase before the switch was a 'circular pattern' (the paper's premise)
 The figure shows env 0 of each condition (always the first seed): its path coloured by phase,
 the off-phase paths, and C over time.
@@ -80,14 +80,14 @@ def main(argv=None):
             d_back = distance(desc[i_after][1], desc[i_on][1])
             for e in envs:
                 s_ok = bool(d_off[e] > DIFFER and desc[i_off][0][e] in REGULAR)
-                b_ok = bool(d_back[e] < d_off[e] and d_back[e] < DIFFER)
+                b_ok = bool(d_off[e] > DIFFER and d_back[e] < DIFFER)
                 cp = desc[i_on][0][e] == "circular pattern"
                 spin, back, in_cp = spin + s_ok, back + b_ok, in_cp + cp
                 per_seed.append(dict(condition=key, cycle=c, env=e, on_before=desc[i_on][0][e], off=desc[i_off][0][e],
                                      on_after=desc[i_after][0][e], d_off_vs_on=round(float(d_off[e]), 3),
                                      d_on_after_vs_on_before=round(float(d_back[e]), 3), spin_off=s_ok, returns=b_ok))
         n = CYCLES * len(envs)
-        for name, k in (("spin-off: off phase is a new regular pattern", spin), ("return: learning on goes back", back),
+        for name, k in (("spin-off: off phase is a new regular pattern", spin), ("return: learning on goes back to the pattern before", back),
                         ("premise: on phase before the switch is a circular pattern", in_cp)):
             f = dict(holds=int(k), of=n, fraction=round(k / n, 3))
             claims[f"{name}: {key}"] = dict(f, verdict=tw.verdict(f))

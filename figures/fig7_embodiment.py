@@ -16,7 +16,6 @@ The figure shows env 0 of each body and reading (always the first seed) and the 
 """
 import argparse
 
-import numpy as np
 
 from taichi_so.figures import _twowheeled as tw
 
@@ -65,16 +64,7 @@ def plot(out, start, rows, conditions):
     xy = out["base_pos"][..., :2]
     for a, (key, s) in zip(ax[:, :3].reshape(-1), rows.items()):
         tw.plot_path(a, xy[:, s.start], f"{key}: env {s.start}", start)
-    keys = list(conditions)
-    labs = sorted({lab for c in conditions.values() for lab in c["labels"]})
-    bottom = np.zeros(len(keys))
-    for lab in labs:
-        n = np.array([conditions[k]["labels"].get(lab, 0) for k in keys])
-        ax[0, 3].bar(range(len(keys)), n, bottom=bottom, label=lab)
-        bottom += n
-    ax[0, 3].set_xticks(range(len(keys)), keys, rotation=45, ha="right", fontsize=7)
-    ax[0, 3].set(ylabel="seeds", title="pattern of the last third (blue in the paths)")
-    ax[0, 3].legend(fontsize=7)
+    tw.label_bars(ax[0, 3], conditions)
     ax[1, 3].axis("off")
     return fig
 

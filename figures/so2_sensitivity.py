@@ -141,17 +141,10 @@ def plot(table):
     ax[0].bar(x + 0.2, [table[k]["median"]["abs_off_diagonal_antisymmetric"] for k in keys], 0.4,
               label="|C21 - C12| / 2 (the SO(2) part)")
     ax[0].set_xticks(x, keys, rotation=60, ha="right", fontsize=8)
+    ax[0].set_yscale("symlog", linthresh=0.01)
     ax[0].set(title="median |off-diagonal parts| of C, last third")
     ax[0].legend(fontsize=8)
-    labs = sorted({lab for c in table.values() for lab in c["labels"]})
-    bottom = np.zeros(len(keys))
-    for lab in labs:
-        n = np.array([table[k]["labels"].get(lab, 0) for k in keys])
-        ax[1].bar(x, n, bottom=bottom, label=lab)
-        bottom += n
-    ax[1].set_xticks(x, keys, rotation=60, ha="right", fontsize=8)
-    ax[1].set(ylabel="seeds", title="pattern of the last third")
-    ax[1].legend(fontsize=8)
+    tw.label_bars(ax[1], table, [k for k in keys if table[k]["labels"]])   # the ideal plant has no path
     return fig
 
 

@@ -5,7 +5,6 @@ import pytest
 
 import taichi_so as ts
 from taichi_so.params import Param
-from conftest import state_hash
 
 
 def test_unknown_parameter_names_it_and_lists_allowed():
