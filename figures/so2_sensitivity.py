@@ -104,9 +104,8 @@ def main(argv=None):
         seeds = 8
 
     conds = conditions()
-    if args.smoke:      # the setting and the first value of every factor
-        conds = [c for c in conds if c["key"] == "Fig. 4 setting" or any(
-            c["key"] == f"{n}={v[0]:g}" for n, v in FACTORS.items())]
+    if args.smoke:      # the setting and one factor
+        conds = conds[:2]
     sim = tw.batch([{k: v for k, v in c.items() if k != "key"} for c in conds], seeds, seed=args.seed)
     out, start = tw.run(sim, seconds)
     rows = {c["key"]: slice(i * seeds, (i + 1) * seeds) for i, c in enumerate(conds)}
@@ -117,7 +116,7 @@ def main(argv=None):
         o, st = tw.run(sim, seconds)
         table.update(summarise(tw.measure(o, st), {f"dt={dt:g}": slice(0, seeds)}, o, st))
         diverged[f"dt={dt:g}"] = {**sim.diverged}
-    ideal = ideal_plant(seeds, seconds, args.seed, IDEAL[::3] if args.smoke else IDEAL)
+    ideal = ideal_plant(seeds, seconds, args.seed, IDEAL[3:4] if args.smoke else IDEAL)
     table.update(ideal)
     result = dict(figure=NAME, seeds=seeds, seconds=seconds, conditions=table, diverged=diverged)
     tw.write(args.out, NAME, result, plot(table))

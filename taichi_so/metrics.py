@@ -64,7 +64,8 @@ def elongation(xy):
     tr, det = cxx + cyy, cxx * cyy - cxy ** 2
     disc = np.sqrt(np.maximum(tr ** 2 / 4 - det, 0.0))
     lmax, lmin = tr / 2 + disc, np.maximum(tr / 2 - disc, 0.0)
-    return np.sqrt(lmax / np.maximum(lmin, 1e-12 * np.maximum(lmax, 1e-300)))
+    ratio = np.where(lmax > 0, lmax / np.maximum(lmin, 1e-12 * np.maximum(lmax, 1e-300)), 1.0)   # a point: 1
+    return np.sqrt(ratio)
 
 
 def _path_cells(p, cell):
