@@ -1,9 +1,11 @@
-"""Beyond the paper: does the ULR's C become SO(2) on the TWOWHEELED for other readings of the
-parameters the paper leaves open? One factor at a time around the Fig. 4 setting (eps = 0.001).
+"""Beyond the paper: does the ULR's C become SO(2) on the TWOWHEELED, and does a circular
+pattern appear, for other readings of the parameters the paper leaves open? One factor at a
+time around two base settings: the Fig. 4 setting (measured delta x_{t+1}, eps = 0.001) and the
+propagated reading at eps = 0.01, where C grows a rotation part (Fig. 5).
 
-Factors: the perturbations the rule pairs (delta_x 1-3, docs/learning.md), beta, sensor noise
-strength and colour, s4avg, the model rate eps_A, c_init, eps and the control period dt (a
-separate batch per dt, since dt is shared by a batch). A last batch runs the same rule on an
+Factors: the perturbations the rule pairs (delta_x 1-3, docs/learning.md; first base only),
+beta, sensor noise strength and colour, s4avg, the model rate eps_A, c_init, eps and the
+control period dt (a separate batch per dt, since dt is shared by a batch). A last batch runs the same rule on an
 ideal plant without any body, x' = y + noise in two uncoupled channels (the 'autistic' map
 world with channels = 2), for delta_x 0, 2, 3 and eps = 0.001, 0.01, 0.1: what the rule does
 on its own. Per condition, SEEDS seeds; counted over the last third of each run:
@@ -22,9 +24,10 @@ import numpy as np
 from taichi_so.figures import _twowheeled as tw
 
 NAME = "so2_sensitivity"
+BASES = {"measured": dict(), "propagated eps=0.01": dict(eps=0.01, delta_x=2)}
 FACTORS = {
     "delta_x": [1, 2, 3],
-    "eps": [0.01],
+    "eps": [0.01, 0.003],
     "beta": [1.0, 2.0, 3.0],
     "noise": [0.01, 0.03, 0.3],
     "noise_tau": [0.1],
@@ -37,9 +40,13 @@ IDEAL = [(d, e) for d in (0, 2, 3) for e in (0.001, 0.01, 0.1)]
 
 
 def conditions():
-    conds = [dict(key="Fig. 4 setting")]
-    for name, values in FACTORS.items():
-        conds += [dict(key=f"{name}={v:g}", **{name: v}) for v in values]
+    conds = []
+    for base, over in BASES.items():
+        conds.append(dict(over, key=f"{base}: base"))
+        for name, values in FACTORS.items():
+            if name in over or (name == "delta_x" and over):
+                continue
+            conds += [dict(over, key=f"{base}: {name}={v:g}", **{name: v}) for v in values]
     return conds
 
 
@@ -112,18 +119,20 @@ def main(argv=None):
     table = summarise(tw.measure(out, start), rows, out, start)
     diverged = {"main": {**sim.diverged}}
     for dt in DTS[:1] if args.smoke else DTS:
-        sim = tw.batch([dict(dt=dt, substeps=int(round(dt / 0.001)))], seeds, seed=args.seed)
+        sim = tw.batch([dict(over, dt=dt, substeps=int(round(dt / 0.001))) for over in BASES.values()], seeds,
+                       seed=args.seed)
         o, st = tw.run(sim, seconds)
-        table.update(summarise(tw.measure(o, st), {f"dt={dt:g}": slice(0, seeds)}, o, st))
+        dt_rows = {f"{base}: dt={dt:g}": slice(i * seeds, (i + 1) * seeds) for i, base in enumerate(BASES)}
+        table.update(summarise(tw.measure(o, st), dt_rows, o, st))
         diverged[f"dt={dt:g}"] = {**sim.diverged}
     ideal = ideal_plant(seeds, seconds, args.seed, IDEAL[3:4] if args.smoke else IDEAL)
     table.update(ideal)
     result = dict(figure=NAME, seeds=seeds, seconds=seconds, conditions=table, diverged=diverged)
     tw.write(args.out, NAME, result, plot(table))
-    print(f"{'condition':>22s} {'SO(2)':>6s} {'|sym|':>7s} {'|anti|':>7s}  labels (median |(C12 + C21)/2|, |(C21 - C12)/2|)")
+    print(f"{'condition':>34s} {'SO(2)':>6s} {'|sym|':>7s} {'|anti|':>7s}  labels (median |(C12 + C21)/2|, |(C21 - C12)/2|)")
     for k, c in table.items():
         m = c["median"]
-        print(f"{k:>22s} {c['so2']:>3d}/{c['seeds']:<2d} {m['abs_off_diagonal_symmetric']:7.3f} "
+        print(f"{k:>34s} {c['so2']:>3d}/{c['seeds']:<2d} {m['abs_off_diagonal_symmetric']:7.3f} "
               f"{m['abs_off_diagonal_antisymmetric']:7.3f}  {c['labels']}")
     return result
 
