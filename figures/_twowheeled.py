@@ -103,6 +103,26 @@ def run(sim, seconds, late=LATE, record_dt=RECORD_DT, coarse_dt=1.0):
     return out, len(a["time"])
 
 
+def controller_structure(C):
+    """Per env, time-averaged over C (time, env, 2, 2): so2_index, rotation_angle, rho =
+    ||C|| / sqrt 2, and the symmetric and antisymmetric parts of the off-diagonal,
+    (C12 + C21) / 2 and (C21 - C12) / 2 (SO(2): the symmetric part vanishes)."""
+    return dict(so2_index=metrics.so2_index(C), rotation_angle=metrics.rotation_angle(C).mean(axis=0),
+                rho=(np.sqrt((C ** 2).sum(axis=(-1, -2))) / np.sqrt(2)).mean(axis=0),
+                off_diagonal_symmetric=0.5 * (C[..., 0, 1] + C[..., 1, 0]).mean(axis=0),
+                off_diagonal_antisymmetric=0.5 * (C[..., 1, 0] - C[..., 0, 1]).mean(axis=0))
+
+
+def structure_medians(res, idx):
+    """Medians of controller_structure over the envs idx, with the sizes of the signed parts
+    (their signs differ from seed to seed)."""
+    med = {k: float(np.nanmedian(np.asarray(res[k], dtype=float)[idx]))
+           for k in ("so2_index", "rotation_angle", "rho", "off_diagonal_symmetric", "off_diagonal_antisymmetric")}
+    for k in ("rotation_angle", "off_diagonal_symmetric", "off_diagonal_antisymmetric"):
+        med["abs_" + k] = float(np.nanmedian(np.abs(np.asarray(res[k], dtype=float)[idx])))
+    return med
+
+
 def measure(out, start):
     """Per-env numbers and labels of the window out[start:] (see metrics.classify)."""
     w = slice(start, None)
@@ -112,9 +132,7 @@ def measure(out, start):
     res = dict(label=labels, **{k: np.asarray(v) for k, v in m.items()})
     if "C" in out and out["C"].shape[-2:] == (2, 2):
         C = out["C"][w]
-        res["so2_index"] = metrics.so2_index(C)
-        res["rotation_angle"] = metrics.rotation_angle(C).mean(axis=0)
-        res["rho"] = (np.sqrt((C ** 2).sum(axis=(-1, -2))) / np.sqrt(2)).mean(axis=0)
+        res.update(controller_structure(C))
         res["C_mean"] = C.mean(axis=0)
         res["h_mean"] = out["h"][w].mean(axis=0)
         x = metrics.smooth(out["x"][w], round(1.0 / dt))
@@ -137,13 +155,13 @@ def condition_summary(res, envs, seeds):
     labels = [res["label"][i] for i in idx]
     counts = {lab: labels.count(lab) for lab in metrics.LABELS if lab in labels}
     med = {}
-    for k in ("speed", "turn_rate", "periodicity", "period", "recurrence", "elongation", "extent", "so2_index",
-              "rotation_angle", "rho", "sensor_periodicity"):
+    for k in ("speed", "turn_rate", "periodicity", "period", "recurrence", "elongation", "extent",
+              "sensor_periodicity"):
         if k in res:
             med[k] = float(np.nanmedian(np.asarray(res[k], dtype=float)[idx]))
+    if "so2_index" in res:
+        med.update(structure_medians(res, idx))
     out = dict(seeds=int(len(idx)), labels=counts, median=med)
-    if "rotation_angle" in res:
-        med["abs_rotation_angle"] = float(np.nanmedian(np.abs(np.asarray(res["rotation_angle"], dtype=float)[idx])))
     if "C_mean" in res:
         out["C_mean_env0"] = np.round(res["C_mean"][idx[0]], 4).tolist()
         out["h_mean_env0"] = np.round(res["h_mean"][idx[0]], 4).tolist()

@@ -44,8 +44,7 @@ def main(argv=None):
     w = slice(start, None)
     C = out["C"][w]
     dt = float(np.median(np.diff(out["time"][w])))
-    sym = 0.5 * (C[..., 0, 1] + C[..., 1, 0]).mean(axis=0)
-    anti = 0.5 * (C[..., 1, 0] - C[..., 0, 1]).mean(axis=0)
+    sym, anti = res["off_diagonal_symmetric"], res["off_diagonal_antisymmetric"]
     h_per = metrics.periodicity(metrics.smooth(out["h"][w], round(1 / dt)), int(1 / dt),
                                 min(int(60 / dt), C.shape[0] // 2 - 2))[0]
     so2 = tw.so2_test(res)
@@ -59,10 +58,7 @@ def main(argv=None):
             f = dict(holds=int(ok[s].sum()), of=seeds, fraction=round(float(ok[s].mean()), 3))
             claims[f"{name}: {key}"] = dict(f, verdict=tw.verdict(f), paper_condition=key in PAPER)
         c = tw.condition_summary(res, s, seeds)
-        c["median"].update(off_diagonal_symmetric=float(np.nanmedian(sym[s])),
-                           off_diagonal_antisymmetric=float(np.nanmedian(anti[s])),
-                           abs_off_diagonal_antisymmetric=float(np.nanmedian(np.abs(anti[s]))),
-                           h_periodicity=float(np.nanmedian(h_per[s])))
+        c["median"]["h_periodicity"] = float(np.nanmedian(h_per[s]))
         conditions[key] = c
     per_env = {key: [dict(row, off_diagonal_symmetric=round(float(sym[e]), 4), off_diagonal_antisymmetric=round(float(anti[e]), 4),
                           C_mean=np.round(res["C_mean"][e], 4).tolist(), h_mean=np.round(res["h_mean"][e], 4).tolist(),

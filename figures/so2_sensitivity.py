@@ -50,21 +50,14 @@ def conditions():
     return conds
 
 
-def summarise(res, rows, out, start):
-    w = slice(start, None)
-    C = out["C"][w]
-    sym = 0.5 * (C[..., 0, 1] + C[..., 1, 0]).mean(axis=0)
-    anti = 0.5 * (C[..., 1, 0] - C[..., 0, 1]).mean(axis=0)
+def summarise(res, rows, out):
+    C = out["C"]
     so2 = tw.so2_test(res)
     table = {}
     for key, s in rows.items():
         c = tw.condition_summary(res, s, s.stop - s.start)
         c["so2"] = int(so2[s].sum())
-        c["median"]["off_diagonal_symmetric"] = float(np.nanmedian(sym[s]))
-        c["median"]["abs_off_diagonal_symmetric"] = float(np.nanmedian(np.abs(sym[s])))
-        c["median"]["abs_off_diagonal_antisymmetric"] = float(np.nanmedian(np.abs(anti[s])))
         c["C_env0"] = np.round(C[-1, s.start], 4).tolist()
-        c["median"]["off_diagonal_antisymmetric"] = float(np.nanmedian(anti[s]))
         table[key] = c
     return table
 
@@ -82,23 +75,15 @@ def ideal_plant(seeds, seconds, seed, conditions):
                                                       eps=np.repeat([e for _, e in conditions], seeds)))
     out = sim.run(seconds=seconds, record=("controller",), record_every=max(1, int(round(1.0 / sim.dt))))
     start = 2 * len(out["time"]) // 3
-    from taichi_so import metrics
     C = out["C"][start:]
-    res = dict(so2_index=metrics.so2_index(C), rotation_angle=metrics.rotation_angle(C).mean(axis=0),
-               rho=(np.sqrt((C ** 2).sum(axis=(-1, -2))) / np.sqrt(2)).mean(axis=0))
+    res = tw.controller_structure(C)
     so2 = tw.so2_test(res)
-    sym = 0.5 * (C[..., 0, 1] + C[..., 1, 0]).mean(axis=0)
-    anti = 0.5 * (C[..., 1, 0] - C[..., 0, 1]).mean(axis=0)
     table = {}
     for i, (dx, eps) in enumerate(conditions):
         s = slice(i * seeds, (i + 1) * seeds)
         table[f"ideal delta_x={dx} eps={eps:g}"] = dict(
             seeds=seeds, so2=int(so2[s].sum()), labels={}, C_env0=np.round(C[-1, s.start], 4).tolist(),
-            median=dict(so2_index=float(np.nanmedian(res["so2_index"][s])), rho=float(np.nanmedian(res["rho"][s])),
-                        off_diagonal_symmetric=float(np.nanmedian(sym[s])),
-                        off_diagonal_antisymmetric=float(np.nanmedian(anti[s])),
-                        abs_off_diagonal_symmetric=float(np.nanmedian(np.abs(sym[s]))),
-                        abs_off_diagonal_antisymmetric=float(np.nanmedian(np.abs(anti[s])))))
+            median=tw.structure_medians(res, np.arange(s.start, s.stop)))
     return table
 
 
@@ -116,14 +101,14 @@ def main(argv=None):
     sim = tw.batch([{k: v for k, v in c.items() if k != "key"} for c in conds], seeds, seed=args.seed)
     out, start = tw.run(sim, seconds)
     rows = {c["key"]: slice(i * seeds, (i + 1) * seeds) for i, c in enumerate(conds)}
-    table = summarise(tw.measure(out, start), rows, out, start)
+    table = summarise(tw.measure(out, start), rows, out)
     diverged = {"main": {**sim.diverged}}
     for dt in DTS[:1] if args.smoke else DTS:
         sim = tw.batch([dict(over, dt=dt, substeps=int(round(dt / 0.001))) for over in BASES.values()], seeds,
                        seed=args.seed)
         o, st = tw.run(sim, seconds)
         dt_rows = {f"{base}: dt={dt:g}": slice(i * seeds, (i + 1) * seeds) for i, base in enumerate(BASES)}
-        table.update(summarise(tw.measure(o, st), dt_rows, o, st))
+        table.update(summarise(tw.measure(o, st), dt_rows, o))
         diverged[f"dt={dt:g}"] = {**sim.diverged}
     ideal = ideal_plant(seeds, seconds, args.seed, IDEAL[3:4] if args.smoke else IDEAL)
     table.update(ideal)
