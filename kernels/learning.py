@@ -1,10 +1,11 @@
-"""The learning controllers inside the fused kernel: ULR and homeokinesis (docs/learning.md).
+"""The learning controllers inside the fused kernel: ULR, homeokinesis and PiMax (docs/learning.md).
+DEP, whose state differs, is `kernels/dep.py`.
 
     controller    y = tanh(C x̄ + h)            C: m×n, h: m
     forward model x' = A y + S x + b            A: n×m, S: n×n, b: n
 
 `LearningKernel(ns, nm, rule)` plugs into the engine like the fixed controllers of
-`kernels/controllers.py` (allocate / act / record); `rule` ("ulr" or "homeokinesis") is a
+`kernels/controllers.py` (allocate / act / record); `rule` ("ulr", "homeokinesis", "pimax") is a
 Python constant, so the rule is chosen by `ti.static` branches at compile time. One call of
 `act` is one controller call k of docs/learning.md: smooth, learn, act, shift.
 
@@ -22,18 +23,31 @@ diagonal sign matrix D and the system matrix of a mirrored state is exactly D K 
 Cholesky factorisation maps to D L D operation by operation: the solve is bitwise
 mirror-equivariant. The pair structure (pair_role, pair_partner, pair_sign; shared fields)
 is set from Python, from the body's 'y' mirror map (identity basis without one).
+
+PiMax whitens δx₊ by its running covariance, u = (Σ + ridge·I)⁻¹ δx₊, an n×n SPD solve done
+the same way in the pair basis of the sensor channels (s_role, s_partner, s_sign): K = T Σ Tᵀ
+is formed by transforming the columns, then the rows, of Σ (each step exact under the mirror).
 """
 import taichi as ti
 
 from . import spatial as sp
 
-RULES = ("ulr", "homeokinesis")
+RULES = ("ulr", "homeokinesis", "pimax")
 
 # Parameters the kernel reads on every call (per-env f64 fields named p_<name>). The initial
-# state parameters (c_init, h_init, a_init, s_init) are applied by the Python side only.
+# state parameters (c_init, h_init, a_init, s_init, sigma_init) are applied by the Python side only.
 KERNEL_PARAMS = ("eps", "eps_A", "beta", "s4avg", "learning", "learn_model", "delta_x", "clip_dx", "warmup",
                  "clip_C", "clip_h", "clip_model", "damping", "c_native", "reg", "reward_gain",
                  "reward_tau", "zeta_max")
+PIMAX_KERNEL_PARAMS = ("eps", "eps_A", "beta", "s4avg", "learning", "learn_model", "learn_S", "delta_x", "clip_dx",
+                       "warmup", "clip_C", "clip_h", "clip_model", "damping", "damping_A", "c_native", "a_native",
+                       "sigma", "eps_sigma", "sigma_ridge", "metric", "gp_offset", "act_first", "reward_gain",
+                       "reward_tau")
+PIMAX_DAMPING_CLIP = 0.05     # LPZRobots clips the damping increment of C at 0.05
+
+
+def kernel_params(rule):
+    return PIMAX_KERNEL_PARAMS if rule == "pimax" else KERNEL_PARAMS
 
 # pair_role values
 SINGLE, PAIR_A, PAIR_B = 0, 1, 2
@@ -49,6 +63,44 @@ def pair_forward(role, s, x_self, x_partner):
     elif role == PAIR_B:
         out = x_partner - s * x_self
     return out
+
+
+@ti.func
+def pair_solve(e, size: ti.template(), K: ti.template(), rhs: ti.template(), tmp: ti.template(),
+               sol: ti.template(), role: ti.template(), partner: ti.template(), sign: ti.template(),
+               out: ti.template()):
+    """Cholesky solve K w = rhs in the pair basis (K's lower triangle, overwritten by its factor
+    L), then out = Tᵀ w. tmp and sol are per-env rows of at least `size` entries."""
+    for j in range(size):
+        d = K[e, j, j]
+        for k in range(j):
+            d = d - K[e, j, k] * K[e, j, k]
+        d = ti.sqrt(d)
+        K[e, j, j] = d
+        for i in range(j + 1, size):
+            s = K[e, i, j]
+            for k in range(j):
+                s = s - K[e, i, k] * K[e, j, k]
+            K[e, i, j] = s / d
+    for i in range(size):                  # L y = rhs (y in tmp)
+        s = rhs[e, i]
+        for k in range(i):
+            s = s - K[e, i, k] * tmp[e, k]
+        tmp[e, i] = s / K[e, i, i]
+    for ii in range(size):                 # Lᵀ w = y
+        i = size - 1 - ii
+        s = tmp[e, i]
+        for k in range(i + 1, size):
+            s = s - K[e, k, i] * sol[e, k]
+        sol[e, i] = s / K[e, i, i]
+    for i in range(size):                  # out = Tᵀ w
+        r, p, s = role[i], partner[i], sign[i]
+        if r == PAIR_A:
+            out[e, i] = sol[e, i] + sol[e, p]
+        elif r == PAIR_B:
+            out[e, i] = s * sol[e, p] - s * sol[e, i]
+        else:
+            out[e, i] = sol[e, i]
 
 
 @ti.func
@@ -80,6 +132,7 @@ class LearningKernel:
             raise ValueError(f"LearningKernel: unknown rule '{rule}'; allowed: {', '.join(RULES)}")
         self.ns, self.nm, self.rule = int(ns), int(nm), rule
         self.homeo = rule == "homeokinesis"
+        self.pimax = rule == "pimax"
 
     # -- fields ------------------------------------------------------------------------------
     def allocate(self, f):
@@ -99,7 +152,7 @@ class LearningKernel:
         self.rbar = f.per_env(F)
         self.calls = f.per_env(ti.i32)
         # parameters
-        for name in KERNEL_PARAMS:
+        for name in kernel_params(self.rule):
             setattr(self, "p_" + name, f.per_env(F))
         # mirror pair basis of the motor channels (shared by all envs)
         self.pair_role = f.shared(ti.i32, m)
@@ -118,12 +171,24 @@ class LearningKernel:
         self.dy = f.per_env(F, m)
         self.dz = f.per_env(F, m)
         self.gam = f.per_env(F, m)    # γ
+        self.dh = f.per_env(F, m)     # Δh
         self.eta = f.per_env(F, m)
         self.zeta = f.per_env(F, m)
         self.mu = f.per_env(F, m)
         self.rhs = f.per_env(F, m)
         self.sol = f.per_env(F, m)
         self.dC = f.per_env(F, m, n)
+        if self.pimax:
+            self.Sigma = f.per_env(F, n, n)   # state: Σ, running covariance of δx₊
+            self.s_role = f.shared(ti.i32, n)  # mirror pair basis of the sensor channels
+            self.s_partner = f.shared(ti.i32, n)
+            self.s_sign = f.shared(F, n)
+            self.Kn = f.per_env(F, n, n)      # T (Σ + ridge I) Tᵀ, then its Cholesky factor
+            self.TS = f.per_env(F, n, n)      # Σ Tᵀ
+            self.rhs_n = f.per_env(F, n)
+            self.sol_n = f.per_env(F, n)
+            self.u = f.per_env(F, n)          # Σ⁻¹ δx₊
+            self.a = f.per_env(F, m)          # tanh(C x1 + h), the action the model learns with
         if self.homeo:
             self.K = f.per_env(F, m, m)    # T M Tᵀ, then its Cholesky factor L (lower)
             self.TA = f.per_env(F, n, m)   # A Tᵀ
@@ -158,38 +223,9 @@ class LearningKernel:
 
     @ti.func
     def solve_pair_basis(self, e, out: ti.template()):
-        """Cholesky solve K w = rhs (K lower triangle, overwritten by L), then out = Tᵀ w."""
-        m = ti.static(self.nm)
-        for j in range(m):
-            d = self.K[e, j, j]
-            for k in range(j):
-                d = d - self.K[e, j, k] * self.K[e, j, k]
-            d = ti.sqrt(d)
-            self.K[e, j, j] = d
-            for i in range(j + 1, m):
-                s = self.K[e, i, j]
-                for k in range(j):
-                    s = s - self.K[e, i, k] * self.K[e, j, k]
-                self.K[e, i, j] = s / d
-        for i in range(m):                     # L y = rhs (y in bm)
-            s = self.rhs[e, i]
-            for k in range(i):
-                s = s - self.K[e, i, k] * self.bm[e, k]
-            self.bm[e, i] = s / self.K[e, i, i]
-        for ii in range(m):                    # Lᵀ w = y
-            i = m - 1 - ii
-            s = self.bm[e, i]
-            for k in range(i + 1, m):
-                s = s - self.K[e, k, i] * self.sol[e, k]
-            self.sol[e, i] = s / self.K[e, i, i]
-        for i in range(m):                     # out = Tᵀ w
-            role, p, s = self.pair_role[i], self.pair_partner[i], self.pair_sign[i]
-            if role == PAIR_A:
-                out[e, i] = self.sol[e, i] + self.sol[e, p]
-            elif role == PAIR_B:
-                out[e, i] = s * self.sol[e, p] - s * self.sol[e, i]
-            else:
-                out[e, i] = self.sol[e, i]
+        """K w = rhs (motor space), out = Tᵀ w."""
+        pair_solve(e, self.nm, self.K, self.rhs, self.bm, self.sol, self.pair_role, self.pair_partner,
+                   self.pair_sign, out)
 
     # -- the learning rules ------------------------------------------------------------------
     @ti.func
@@ -211,8 +247,10 @@ class LearningKernel:
             self.dxp[e, j] = clip((ag + self.tree_n(e)) + self.xi[e, j], cd)
 
     @ti.func
-    def ulr(self, e):
-        n, m = ti.static(self.ns, self.nm)
+    def perturbations(self, e):
+        """δx and δx₊ by delta_x (docs/learning.md): 0 measured changes, 1 model errors,
+        2 / 3 δx measured / ξ_{k−1} and δx₊ = clip(L δx + ξ, clip_dx)."""
+        n = ti.static(self.ns)
         mode = self.p_delta_x[e]
         for j in range(n):
             if mode == 0.0 or mode == 2.0:
@@ -225,18 +263,69 @@ class LearningKernel:
                 self.dxp[e, j] = self.xi[e, j]
         if mode >= 2.0:
             self.propagate(e)
+
+    @ti.func
+    def two_term_increments(self, e, dplus: ti.template(), metric):
+        """Eqs. 8–11 with δx₊ := dplus: δy = g′ ⊙ Aᵀ dplus, δz = C δx, γ = 2β δy ⊙ δz,
+        ΔC = ε_i (δy δxᵀ − (γ⊙y1) x1ᵀ), Δh = −ε_i γ⊙y1 with ε_i = ε (metric 0) or ε / g′_i² (1)."""
+        n, m = ti.static(self.ns, self.nm)
         eps, beta = self.p_eps[e], self.p_beta[e]
         for i in range(m):
             for j in range(n):
-                self.bn[e, j] = self.A[e, j, i] * self.dxp[e, j]
+                self.bn[e, j] = self.A[e, j, i] * dplus[e, j]
             self.dy[e, i] = self.gp[e, i] * self.tree_n(e)          # δy = g′ ⊙ Aᵀδx₊
             for j in range(n):
                 self.bn[e, j] = self.C[e, i, j] * self.dx[e, j]
             self.dz[e, i] = self.tree_n(e)                          # δz = C δx
             self.gam[e, i] = 2.0 * beta * self.dy[e, i] * self.dz[e, i]
             gy = self.gam[e, i] * self.y1[e, i]
+            em = eps
+            if metric != 0.0:
+                em = eps / (self.gp[e, i] * self.gp[e, i])
+            self.dh[e, i] = -em * self.gam[e, i] * self.y1[e, i]
             for j in range(n):
-                self.dC[e, i, j] = eps * (self.dy[e, i] * self.dx[e, j] - gy * self.xbar1[e, j])
+                self.dC[e, i, j] = em * (self.dy[e, i] * self.dx[e, j] - gy * self.xbar1[e, j])
+
+    @ti.func
+    def ulr(self, e):
+        self.perturbations(e)
+        self.two_term_increments(e, self.dxp, 0.0)
+
+    @ti.func
+    def whiten(self, e):
+        """PiMax: Σ ← Σ + ε_Σ (δx₊ δx₊ᵀ − Σ), then u = (Σ + ridge I)⁻¹ δx₊ in the sensor pair basis."""
+        n = ti.static(self.ns)
+        es = self.p_eps_sigma[e]
+        for i in range(n):
+            for j in range(n):
+                self.Sigma[e, i, j] = self.Sigma[e, i, j] + es * (self.dxp[e, i] * self.dxp[e, j] - self.Sigma[e, i, j])
+        for j in range(n):                       # TS = Σ Tᵀ (columns)
+            for b in range(n):
+                q = self.s_partner[b]
+                self.TS[e, j, b] = pair_forward(self.s_role[b], self.s_sign[b], self.Sigma[e, j, b], self.Sigma[e, j, q])
+        ridge = self.p_sigma_ridge[e]
+        for a in range(n):                       # K = T TS (rows), + ridge T Tᵀ
+            p = self.s_partner[a]
+            for b in range(a + 1):
+                self.Kn[e, a, b] = pair_forward(self.s_role[a], self.s_sign[a], self.TS[e, a, b], self.TS[e, p, b])
+            d = 1.0
+            if self.s_role[a] != SINGLE:
+                d = 2.0
+            self.Kn[e, a, a] = self.Kn[e, a, a] + ridge * d
+            self.rhs_n[e, a] = pair_forward(self.s_role[a], self.s_sign[a], self.dxp[e, a], self.dxp[e, p])
+        pair_solve(e, self.ns, self.Kn, self.rhs_n, self.bn, self.sol_n, self.s_role, self.s_partner, self.s_sign,
+                   self.u)
+
+    @ti.func
+    def pimax_rule(self, e):
+        """PiMax, τ = 2 (docs/learning.md "PiMax"): the ULR's two terms with δx₊ whitened by Σ
+        (sigma ≠ 0) and the rows scaled by 1/g′² (metric ≠ 0)."""
+        self.perturbations(e)
+        if self.p_sigma[e] != 0.0:
+            self.whiten(e)
+            self.two_term_increments(e, self.u, self.p_metric[e])
+        else:
+            self.two_term_increments(e, self.dxp, self.p_metric[e])
 
     @ti.func
     def homeokinesis(self, e):
@@ -283,14 +372,14 @@ class LearningKernel:
         for i in range(m):
             self.gam[e, i] = 2.0 * self.mu[e, i] * self.zeta[e, i]
             gy = self.gam[e, i] * self.y1[e, i]
+            self.dh[e, i] = -eps * self.gam[e, i] * self.y1[e, i]
             for j in range(n):
                 self.dC[e, i, j] = eps * (self.mu[e, i] * self.v[e, j] - gy * self.xbar1[e, j])
 
     @ti.func
-    def learn(self, e, r):
-        """Step 2 of docs/learning.md: x0 = xbar2, x1 = xbar1, x2 = xn, y1 = y1."""
+    def model_error_and_gain(self, e):
+        """ξ = x2 − (A y1 + S x1 + b); z = C x1 + h, a = tanh z, g′ = 1 − a² (PiMax: gp_offset − a²)."""
         n, m = ti.static(self.ns, self.nm)
-        # model error ξ = x2 − (A y1 + S x1 + b)
         for j in range(n):
             for i in range(m):
                 self.bm[e, i] = self.A[e, j, i] * self.y1[e, i]
@@ -299,21 +388,41 @@ class LearningKernel:
                 self.bn[e, k] = self.S[e, j, k] * self.xbar1[e, k]
             sx = self.tree_n(e)
             self.xi[e, j] = self.xn[e, j] - ((ay + sx) + self.b[e, j])
-        # z = C x1 + h, g′ = 1 − tanh²(z)
+        off = 1.0
+        if ti.static(self.pimax):
+            off = self.p_gp_offset[e]
         for i in range(m):
             for j in range(n):
                 self.bn[e, j] = self.C[e, i, j] * self.xbar1[e, j]
             t = ti.tanh(self.tree_n(e) + self.h[e, i])
-            self.gp[e, i] = 1.0 - t * t
+            self.gp[e, i] = off - t * t
+            if ti.static(self.pimax):
+                self.a[e, i] = t
+
+    @ti.func
+    def learn(self, e, r):
+        """Step 2 of docs/learning.md: x0 = xbar2, x1 = xbar1, x2 = xn, y1 = y1."""
+        n, m = ti.static(self.ns, self.nm)
+        self.model_error_and_gain(e)
         if ti.static(self.homeo):
             self.homeokinesis(e)
+        elif ti.static(self.pimax):
+            self.pimax_rule(e)
         else:
             self.ulr(e)
-        # damping, reward weight, clipping; Δh = −ε γ⊙y1
-        damping, cn = self.p_damping[e], self.p_c_native[e]
         w = reward_weight(r, self.rbar[e], self.p_reward_gain[e])
         self.rbar[e] = self.rbar[e] + (r - self.rbar[e]) / self.p_reward_tau[e]
-        eps = self.p_eps[e]
+        if ti.static(self.pimax):
+            self.update_pimax(e, w)
+        else:
+            self.update_ulr(e, w)
+
+    @ti.func
+    def update_ulr(self, e, w):
+        """ULR and homeokinesis: C += clip(w (ΔC + damping (c_native I − C)^∘3)), h += clip(w Δh),
+        then the model of Eq. 7."""
+        n, m = ti.static(self.ns, self.nm)
+        damping, cn = self.p_damping[e], self.p_c_native[e]
         cC, ch = self.p_clip_C[e], self.p_clip_h[e]
         for i in range(m):
             for j in range(n):
@@ -324,8 +433,7 @@ class LearningKernel:
                         u = cn - self.C[e, i, j]
                     d = d + damping * (u * u * u)
                 self.C[e, i, j] = self.C[e, i, j] + clip(w * d, cC)
-            dh = -eps * self.gam[e, i] * self.y1[e, i]
-            self.h[e, i] = self.h[e, i] + clip(w * dh, ch)
+            self.h[e, i] = self.h[e, i] + clip(w * self.dh[e, i], ch)
         # model, Eq. 7
         if self.p_learn_model[e] != 0.0:
             eA, cm = self.p_eps_A[e], self.p_clip_model[e]
@@ -337,7 +445,52 @@ class LearningKernel:
                     self.S[e, j, k] = self.S[e, j, k] + clip(eA * (xij * self.xbar1[e, k]), cm)
                 self.b[e, j] = self.b[e, j] + clip(eA * xij, cm)
 
+    @ti.func
+    def update_pimax(self, e, w):
+        """PiMax: C += clip(w ΔC, clip_C), h += clip(w Δh, clip_h), then C += clip(damping
+        (c_native I − C)^∘3, 0.05); model: A += clip(ε_A ξ aᵀ) and clip(d_A (a_native I − A)^∘3),
+        S += clip(ε_A ξ x1ᵀ − 10 d_A S) if learn_S, b += clip(ε_A ξ − d_A b) (clip = clip_model)."""
+        n, m = ti.static(self.ns, self.nm)
+        damping, cn = self.p_damping[e], self.p_c_native[e]
+        cC, ch = self.p_clip_C[e], self.p_clip_h[e]
+        for i in range(m):
+            for j in range(n):
+                c = self.C[e, i, j] + clip(w * self.dC[e, i, j], cC)
+                if damping > 0.0:
+                    u = -c
+                    if i == j:
+                        u = cn - c
+                    c = c + clip(damping * (u * u * u), PIMAX_DAMPING_CLIP)
+                self.C[e, i, j] = c
+            self.h[e, i] = self.h[e, i] + clip(w * self.dh[e, i], ch)
+        if self.p_learn_model[e] != 0.0:
+            eA, cm, dA, an = self.p_eps_A[e], self.p_clip_model[e], self.p_damping_A[e], self.p_a_native[e]
+            learn_S = self.p_learn_S[e] != 0.0
+            for j in range(n):
+                xij = self.xi[e, j]
+                for i in range(m):
+                    a = self.A[e, j, i] + clip(eA * (xij * self.a[e, i]), cm)
+                    if dA > 0.0:
+                        u = -a
+                        if i == j:
+                            u = an - a
+                        a = a + clip(dA * (u * u * u), cm)
+                    self.A[e, j, i] = a
+                if learn_S:
+                    for k in range(n):
+                        self.S[e, j, k] = self.S[e, j, k] + clip(eA * (xij * self.xbar1[e, k]) - 10.0 * dA * self.S[e, j, k], cm)
+                self.b[e, j] = self.b[e, j] + clip(eA * xij - dA * self.b[e, j], cm)
+
     # -- the controller hook -----------------------------------------------------------------
+    @ti.func
+    def output(self, e, io: ti.template()):
+        """io.y = tanh(C x̄_k + h)."""
+        n, m = ti.static(self.ns, self.nm)
+        for i in range(m):
+            for j in range(n):
+                self.bn[e, j] = self.C[e, i, j] * self.xn[e, j]
+            io.y[e, i] = ti.tanh(self.tree_n(e) + self.h[e, i])
+
     @ti.func
     def act(self, e, step, t, io: ti.template()):
         n, m = ti.static(self.ns, self.nm)
@@ -349,19 +502,21 @@ class LearningKernel:
             if s4 > 1.0:
                 x = self.xbar[e, j] + (io.x[e, j] - self.xbar[e, j]) / s4
             self.xn[e, j] = x
-        # 2. learn
+        # 2. learn and 3. act (PiMax with act_first: act with the C before this call's update)
+        act_first = False
+        if ti.static(self.pimax):
+            act_first = self.p_act_first[e] != 0.0
+        if act_first:
+            self.output(e, io)
         learned = 0
         if self.p_learning[e] != 0.0 and ti.cast(k, ti.f64) >= self.p_warmup[e]:
             learned = 1
             self.learn(e, io.reward[e])
-        # 3. act
-        for i in range(m):
-            for j in range(n):
-                self.bn[e, j] = self.C[e, i, j] * self.xn[e, j]
-            y = ti.tanh(self.tree_n(e) + self.h[e, i])
-            io.y[e, i] = y
-            self.y1[e, i] = y
+        if not act_first:
+            self.output(e, io)
         # 4. shift
+        for i in range(m):
+            self.y1[e, i] = io.y[e, i]
         for j in range(n):
             self.xbar2[e, j] = self.xbar1[e, j]
             self.xbar1[e, j] = self.xn[e, j]

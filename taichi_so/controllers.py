@@ -4,8 +4,10 @@ state mirrors.
 
 Controllers of the engine: "constant" (y = u), "sine" (open loop), "fixed"
 (y = tanh(C x + h) with C = c*I or a given C), "so2" (C = rho*R(alpha), the paper's
-Fig. 4 bottom right), and the learning controllers "ulr" and "homeokinesis"
-(docs/learning.md, kernels/learning.py). Pass a name or an instance, e.g. Linear(C=..., h=...).
+Fig. 4 bottom right), and the learning controllers "ulr" and "homeokinesis" (the paper's
+rules), "pimax" (the ULR's carrier in the paper's lab) and "dep" (its successor)
+(docs/learning.md, kernels/learning.py, kernels/dep.py). Pass a name or an instance, e.g.
+Linear(C=..., h=...).
 """
 from __future__ import annotations
 
@@ -218,6 +220,67 @@ LEARNING_PARAMS = {
 LEARNING_INIT_PARAMS = ("c_init", "h_init", "a_init", "s_init")
 LEARNING_STATE = ("C", "h", "A", "S", "b", "xbar", "xbar1", "xbar2", "y1", "xi1", "rbar", "calls")
 
+# PiMax (LPZRobots, tau = 2): the shared names mean what they mean for the ULR; defaults are
+# LPZRobots' (eps is its epsC / 100, the rate actually applied).
+_SHARED = ("eps", "eps_A", "beta", "s4avg", "c_init", "h_init", "a_init", "s_init", "learning", "learn_model",
+           "delta_x", "clip_dx", "warmup", "clip_C", "clip_h", "clip_model", "damping", "c_native",
+           "reward_gain", "reward_tau")
+PIMAX_PARAMS = {name: LEARNING_PARAMS[name] for name in _SHARED}
+PIMAX_PARAMS.update({
+    "eps": Param(0.001, 0.0, 100.0, "ε, controller learning rate (LPZRobots' epsC / 100)"),
+    "eps_A": Param(0.05, 0.0, 100.0, "forward-model learning rate"),
+    "beta": Param(1.0, 0.0, 100.0, "β, PiMax's 'sense'"),
+    "s_init": Param(0.05, -100.0, 100.0, "initial S = s_init·I (kept fixed unless learn_S)"),
+    "delta_x": Param(3.0, 0.0, 3.0, "(δx, δx₊): 3 = PiMax (ξ_{k-1}, L δx + ξ); 2 = footnote 2: measured sensor "
+                                    "change, δx₊ = L δx + ξ; 0 = both measured; 1 = (ξ_{k-1}, ξ_k)", integer=True),
+    "clip_dx": Param(0.1, 0.0, 1e6, "clip of the propagated δx₊ (0 = none)"),
+    "warmup": Param(20.0, 0.0, 2.0 ** 31 - 1, "no updates while the call count k < warmup", integer=True),
+    "clip_C": Param(0.015, 0.0, 1e6, "elementwise clipping of ΔC (0 = none)"),
+    "clip_h": Param(0.05, 0.0, 1e6, "elementwise clipping of Δh (0 = none)"),
+    "clip_model": Param(0.1, 0.0, 1e6, "elementwise clipping of the model updates (0 = none)"),
+    "damping": Param(1e-5, 0.0, 1e3, "cubic damping of C towards c_native·I (0 = off)"),
+    "damping_A": Param(1e-5, 0.0, 1e3, "cubic damping of A towards a_native·I, decay of S (x10) and b (0 = off)"),
+    "a_native": Param(1.0, -100.0, 100.0, "target of the model damping: a_native·I"),
+    "learn_S": Param(0.0, 0.0, 1.0, "1 = learn S (LPZRobots' extended model)", integer=True),
+    "sigma": Param(1.0, 0.0, 1.0, "1 = whiten δx₊ by the running covariance Σ", integer=True),
+    "eps_sigma": Param(0.01, 0.0, 1.0, "rate of Σ"),
+    "sigma_init": Param(0.01, 1e-12, 1e6, "initial Σ = sigma_init·I"),
+    "sigma_ridge": Param(1e-4, 1e-15, 1e6, "ridge of the whitening solve (Σ + ridge·I)⁻¹"),
+    "metric": Param(1.0, 0.0, 1.0, "1 = rows of ΔC, Δh scaled by 1/g′²", integer=True),
+    "gp_offset": Param(1.05, 0.0, 100.0, "g′ = gp_offset − tanh² (1 = the exact derivative)"),
+    "act_first": Param(1.0, 0.0, 1.0, "1 = y_k from C before this call's update (LPZRobots); 0 = after (ULR)",
+                       integer=True),
+})
+PIMAX_INIT_PARAMS = LEARNING_INIT_PARAMS + ("sigma_init",)
+PIMAX_STATE = LEARNING_STATE + ("Sigma",)
+
+# DEP (Der & Martius 2015; LPZRobots' dep.cpp defaults).
+DEP_PARAMS = {
+    "urate": Param(0.1, 0.0, 1.0, "rate of C's fast dynamics C_upd += urate (μ vᵀ − C_upd)"),
+    "synboost": Param(5.0, 0.0, 1e3, "κ, gain of the normalised C"),
+    "indnorm": Param(1.0, 0.0, 2.0, "normalisation: 1 = each motor row, 0 = whole matrix (C clipped to ±5), 2 = none",
+                     integer=True),
+    "reg_exp": Param(12.0, 0.0, 300.0, "the norm is regularised by 10^-reg_exp"),
+    "timedist": Param(1.0, 0.0, 10.0, "θ: v = x̄_{k-θ} − x̄_{k-θ-1} (time distance of the product terms)",
+                      integer=True),
+    "eps_h": Param(0.1, 0.0, 100.0, "bias: Δh = −clip(eps_h y_{k-1}, 0.05) − 0.001 h"),
+    "chi_norm": Param(0.0, 0.0, 1.0, "1 = normalised χ / (‖χ‖ + 0.001) (DEPNormRule); 0 = the plain rule",
+                      integer=True),
+    "eps_A": Param(0.0, 0.0, 100.0, "inverse-model learning rate (0 = fixed model A)"),
+    "learn_model": LEARNING_PARAMS["learn_model"],
+    "clip_model": Param(0.05, 0.0, 1e6, "elementwise clipping of ΔA (0 = none)"),
+    "s4avg": LEARNING_PARAMS["s4avg"],
+    "c_init": Param(0.0, -100.0, 100.0, "initial C_upd = C = c_init·I"),
+    "h_init": LEARNING_PARAMS["h_init"],
+    "a_init": Param(1.0, -100.0, 100.0, "initial A = a_init·I, or a_init·[I; I] if n >= 2m"),
+    "learning": LEARNING_PARAMS["learning"],
+    "warmup": Param(0.0, 0.0, 2.0 ** 31 - 1, "no updates while the call count k < warmup", integer=True),
+    "reward_gain": LEARNING_PARAMS["reward_gain"],
+    "reward_tau": LEARNING_PARAMS["reward_tau"],
+}
+DEP_INIT_PARAMS = ("c_init", "h_init", "a_init")
+DEP_STATE = ("C", "C_upd", "h", "A", "xbar", "X", "Y", "rbar", "calls")
+
 
 def rect_identity(rows, cols):
     I = np.zeros((rows, cols))
@@ -226,9 +289,9 @@ def rect_identity(rows, cols):
     return I
 
 
-def pair_basis(m, partner=None, sign=None):
-    """(role, partner, sign) arrays of the motor pair basis (kernels/learning.py): role 0 single,
-    1 first of a pair (u_a = x_a + σ x_b), 2 second (u_b = x_a − σ x_b). No map: all singles."""
+def pair_basis(m, partner=None, sign=None, what="motor"):
+    """(role, partner, sign) arrays of the pair basis of m channels (kernels/learning.py): role 0
+    single, 1 first of a pair (u_a = x_a + σ x_b), 2 second (u_b = x_a − σ x_b). No map: all singles."""
     role = np.zeros(m, dtype=np.int32)
     part = np.arange(m, dtype=np.int32)
     sgn = np.ones(m)
@@ -237,11 +300,11 @@ def pair_basis(m, partner=None, sign=None):
     partner = np.asarray(partner, dtype=np.int64)
     sign = np.ones(m) if sign is None else np.asarray(sign, dtype=np.float64)
     if partner.shape != (m,) or sign.shape != (m,):
-        raise ParamError(f"controller: the motor mirror map must have {m} partners and signs")
+        raise ParamError(f"controller: the {what} mirror map must have {m} partners and signs")
     for i in range(m):
         p = int(partner[i])
         if not 0 <= p < m or partner[p] != i or sign[i] not in (1.0, -1.0) or sign[p] != sign[i]:
-            raise ParamError("controller: the motor mirror map must be an involution with equal "
+            raise ParamError(f"controller: the {what} mirror map must be an involution with equal "
                              "signs of ±1 on partners")
         if p != i:
             role[i] = 1 if i < p else 2
@@ -264,6 +327,7 @@ class Learning(Controller):
     rule = "ulr"
     PARAMS = LEARNING_PARAMS
     INIT_PARAMS = LEARNING_INIT_PARAMS   # read at k = 0 only
+    STATE = LEARNING_STATE
 
     def __init__(self):
         self.motor_mirror = None   # (partner, sign) of the motor channels, or None
@@ -271,6 +335,8 @@ class Learning(Controller):
     def bind(self, model):
         mm = getattr(model, "mirrors", {}).get("y")
         self.motor_mirror = None if mm is None else (np.asarray(mm.motor_partner), np.asarray(mm.motor_sign))
+        self.sensor_mirror = None if mm is None or not hasattr(mm, "sensor_partner") else (
+            np.asarray(mm.sensor_partner), np.asarray(mm.sensor_sign))
 
     def make_kernel(self, ns, nm):
         from .kernels.learning import LearningKernel
@@ -297,15 +363,21 @@ class Learning(Controller):
         k.pair_role.from_numpy(role)
         k.pair_partner.from_numpy(part)
         k.pair_sign.from_numpy(sgn)
+        if self.rule == "pimax":
+            k.Sigma.from_numpy(np.asarray(p["sigma_init"], dtype=np.float64)[:, None, None] * np.eye(n))
+            role, part, sgn = pair_basis(n, *(getattr(self, "sensor_mirror", None) or (None, None)), what="sensor")
+            k.s_role.from_numpy(role)
+            k.s_partner.from_numpy(part)
+            k.s_sign.from_numpy(sgn)
         self.set_params(k, p)
 
     def set_params(self, k, p):
-        from .kernels.learning import KERNEL_PARAMS
-        for name in KERNEL_PARAMS:
+        from .kernels.learning import kernel_params
+        for name in kernel_params(self.rule):
             getattr(k, "p_" + name).from_numpy(np.ascontiguousarray(p[name], dtype=np.float64))
 
     def state(self, k):
-        return {name: getattr(k, name) for name in LEARNING_STATE}
+        return {name: getattr(k, name) for name in self.STATE}
 
     def mirror_state(self, snap, mm):
         out = dict(snap)
@@ -318,6 +390,8 @@ class Learning(Controller):
             out[name] = mirror_vector(snap[name], mp, ms)
         for name in ("b", "xbar", "xbar1", "xbar2", "xi1"):
             out[name] = mirror_vector(snap[name], sp, ss)
+        if "Sigma" in snap:
+            out["Sigma"] = mirror_rows_cols(snap["Sigma"], sp, ss, sp, ss)
         return out
 
     def record_layout(self, ns, nm):
@@ -336,6 +410,92 @@ class Homeokinesis(Learning):
     rule = "homeokinesis"
 
 
+class PiMax(Learning):
+    """LPZRobots' PiMax with τ = 2 (Martius, Der & Ay 2013), the ULR's carrier in the paper's
+    lab: the ULR's two terms with δx₊ whitened by the running covariance Σ, the 1/g′² metric,
+    g′ = 1.05 − tanh², clipped and damped updates, act-then-learn (docs/learning.md "PiMax")."""
+    name = "pimax"
+    rule = "pimax"
+    PARAMS = PIMAX_PARAMS
+    INIT_PARAMS = PIMAX_INIT_PARAMS
+    STATE = PIMAX_STATE
+
+
+def mirror_last(a, partner, sign):
+    """a'[..., partner] = sign * a for arrays whose last axis is a channel axis."""
+    out = np.empty_like(a)
+    out[..., partner] = sign * a
+    return out
+
+
+def dep_initial_A(n, m):
+    """LPZRobots' DEP model start: [I; I] stacked if n >= 2m (each motor seen by two sensors), else I."""
+    if n >= 2 * m:
+        half = rect_identity(n // 2, m)
+        return np.vstack([half, half, np.zeros((n - 2 * (n // 2), m))])
+    return rect_identity(n, m)
+
+
+class DEP(Controller):
+    """DEP, differential extrinsic plasticity (Der & Martius 2015), the ULR's successor:
+    C follows μ vᵀ with μ = Aᵀ(x̄_k − x̄_{k−1}) and v the sensor change θ steps earlier, and is
+    normalised (docs/learning.md "DEP", kernels/dep.py)."""
+    name = "dep"
+    rule = "dep"
+    PARAMS = DEP_PARAMS
+    INIT_PARAMS = DEP_INIT_PARAMS
+    STATE = DEP_STATE
+
+    def make_kernel(self, ns, nm):
+        from .kernels.dep import DEPKernel
+        if ns < 1 or nm < 1:
+            raise ParamError(f"controller 'dep' needs at least one sensor and one motor, the body "
+                             f"has {ns} sensors and {nm} motors")
+        return DEPKernel(ns, nm)
+
+    def kernel_key(self):
+        return "DEPKernel"
+
+    def init_state(self, k, p, envs):
+        from .kernels.dep import HISTORY
+        n, m = k.ns, k.nm
+        c = lambda name: np.asarray(p[name], dtype=np.float64)[:, None, None]  # noqa: E731
+        k.C.from_numpy(c("c_init") * rect_identity(m, n))
+        k.C_upd.from_numpy(c("c_init") * rect_identity(m, n))
+        k.h.from_numpy(np.repeat(np.asarray(p["h_init"], dtype=np.float64)[:, None], m, axis=1))
+        k.A.from_numpy(c("a_init") * dep_initial_A(n, m))
+        k.xbar.from_numpy(np.zeros((envs, n)))
+        k.X.from_numpy(np.zeros((envs, HISTORY, n)))
+        k.Y.from_numpy(np.zeros((envs, HISTORY, m)))
+        k.rbar.from_numpy(np.zeros(envs))
+        k.calls.from_numpy(np.zeros(envs, dtype=np.int32))
+        self.set_params(k, p)
+
+    def set_params(self, k, p):
+        from .kernels.dep import KERNEL_PARAMS
+        for name in KERNEL_PARAMS:
+            getattr(k, "p_" + name).from_numpy(np.ascontiguousarray(p[name], dtype=np.float64))
+
+    def state(self, k):
+        return {name: getattr(k, name) for name in self.STATE}
+
+    def mirror_state(self, snap, mm):
+        out = dict(snap)
+        sp, ss = np.asarray(mm.sensor_partner), np.asarray(mm.sensor_sign)
+        mp, ms = np.asarray(mm.motor_partner), np.asarray(mm.motor_sign)
+        for name in ("C", "C_upd"):
+            out[name] = mirror_rows_cols(snap[name], mp, ms, sp, ss)
+        out["A"] = mirror_rows_cols(snap["A"], sp, ss, mp, ms)
+        out["h"] = mirror_vector(snap["h"], mp, ms)
+        out["xbar"] = mirror_vector(snap["xbar"], sp, ss)
+        out["X"] = mirror_last(snap["X"], sp, ss)
+        out["Y"] = mirror_last(snap["Y"], mp, ms)
+        return out
+
+    def record_layout(self, ns, nm):
+        return [("C", (nm, ns)), ("h", (nm,)), ("A", (ns, nm))]
+
+
 def _broadcast(a, shape, name):
     if a.shape == shape[1:]:
         return np.broadcast_to(a, shape).copy()
@@ -351,7 +511,7 @@ def _pad(a, shape):
 
 
 CONTROLLERS = {"constant": Constant, "sine": Sine, "fixed": Linear, "so2": SO2, "ulr": ULR,
-               "homeokinesis": Homeokinesis}
+               "homeokinesis": Homeokinesis, "pimax": PiMax, "dep": DEP}
 
 
 def make(spec) -> Controller:

@@ -5,8 +5,8 @@
 
 `sensors` is (T, E, n): call k of env e sees sensors[k, e]. The result holds the state after
 every call: y (T, E, m), C (T, E, m, n), h (T, E, m), A (T, E, n, m), S (T, E, n, n),
-b (T, E, n), xbar (T, E, n), rbar (T, E) — the fields the controller has (a "fixed"
-controller has only y, C and h). It is the same kernel code (`kernels/learning.py`) that
+b (T, E, n), xbar (T, E, n), rbar (T, E), Sigma (T, E, n, n; PiMax), C_upd (T, E, m, n; DEP)
+— the fields the controller has (a "fixed" controller has only y, C and h; DEP has no S, b). It is the same kernel code (`kernels/learning.py`) that
 runs inside the fused physics step, so `taichi_so.reference.reference_replay` checks both.
 
 Parameters: each value is a scalar, an array (E,) (per env) or (T, E) (per call and env: a
@@ -28,7 +28,7 @@ from . import runtime
 from .errors import ParamError
 from .params import check_table_values
 
-STATE_OUTPUTS = ("C", "h", "A", "S", "b", "xbar", "rbar")
+STATE_OUTPUTS = ("C", "h", "A", "S", "b", "xbar", "rbar", "Sigma", "C_upd")
 MAX_CHUNK = 1024
 MAX_CHUNK_DOUBLES = 4_000_000
 
@@ -148,12 +148,13 @@ def replay(controller, sensors, params=None, rewards=None, m=None, mirror=None, 
 
 
 def _state_names(ctrl):
-    if isinstance(ctrl, ctl.Learning):
-        return set(ctl.LEARNING_STATE)
+    if hasattr(ctrl, "STATE"):
+        return set(ctrl.STATE)
     if isinstance(ctrl, ctl.Linear):
         return {"C", "h"}
     return set()
 
 
 def _size(name, n, m):
-    return {"y": m, "C": m * n, "h": m, "A": n * m, "S": n * n, "b": n, "xbar": n, "rbar": 1}[name]
+    return {"y": m, "C": m * n, "h": m, "A": n * m, "S": n * n, "b": n, "xbar": n, "rbar": 1, "Sigma": n * n,
+            "C_upd": m * n}[name]

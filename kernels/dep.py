@@ -1,0 +1,197 @@
+"""DEP, differential extrinsic plasticity (Der & Martius 2015), inside the fused kernel
+(docs/learning.md "DEP"; numpy reference `taichi_so.reference.ReferenceDEP`).
+
+    controller    y = tanh(C x̄ + h)                     C: m×n, h: m
+    inverse model ẏ ≈ Aᵀ ẋ                               A: n×m
+
+One call k: smooth x̄_k; learn (χ = x̄_k − x̄_{k−1}, v = x̄_{k−θ} − x̄_{k−θ−1}, μ = Aᵀχ,
+C_upd += urate (μ vᵀ − C_upd), C = the normalised C_upd, h += −clip(eps_h y_{k−1}, 0.05)
+− 0.001 h); act y_k = tanh(C x̄_k + h); learn the inverse model; shift the histories.
+
+State per env: C (acting), C_upd, h, A, xbar, the history X[i] = x̄_{k−1−i} and
+Y[i] = y_{k−1−i} (HISTORY slots, so timedist θ ≤ HISTORY − 2), rbar, calls. Every sum over
+channels is a pairwise tree sum on a per-env scratch row, as in kernels/learning.py, so a
+mirrored input gives a bitwise mirrored output.
+"""
+import taichi as ti
+
+from . import spatial as sp
+from .learning import clip, reward_weight
+
+HISTORY = 12
+KERNEL_PARAMS = ("urate", "synboost", "indnorm", "reg_exp", "timedist", "eps_h", "chi_norm", "eps_A", "learn_model",
+                 "clip_model", "s4avg", "learning", "warmup", "reward_gain", "reward_tau")
+H_CLIP, H_DECAY, ROW_GAIN, C_MAX, CHI_EPS = 0.05, 0.001, 0.3, 5.0, 0.001   # LPZRobots' constants
+
+
+@ti.data_oriented
+class DEPKernel:
+    def __init__(self, ns, nm):
+        self.ns, self.nm = int(ns), int(nm)
+        self.rule = "dep"
+
+    def allocate(self, f):
+        n, m, F = max(self.ns, 1), max(self.nm, 1), ti.f64
+        # state
+        self.C = f.per_env(F, m, n)
+        self.C_upd = f.per_env(F, m, n)
+        self.h = f.per_env(F, m)
+        self.A = f.per_env(F, n, m)
+        self.xbar = f.per_env(F, n)
+        self.X = f.per_env(F, HISTORY, n)
+        self.Y = f.per_env(F, HISTORY, m)
+        self.rbar = f.per_env(F)
+        self.calls = f.per_env(ti.i32)
+        for name in KERNEL_PARAMS:
+            setattr(self, "p_" + name, f.per_env(F))
+        # scratch
+        self.xn = f.per_env(F, n)
+        self.chi = f.per_env(F, n)
+        self.v = f.per_env(F, n)
+        self.xf = f.per_env(F, n)
+        self.bn = f.per_env(F, n)
+        self.mu = f.per_env(F, m)
+        self.norm = f.per_env(F, m)
+        self.bm = f.per_env(F, m)
+        self.CA = f.per_env(F, m, m)
+
+    @ti.func
+    def tree_n(self, e):
+        sp.tree_sum(self.bn, e, 0, self.ns)
+        return self.bn[e, 0]
+
+    @ti.func
+    def tree_m(self, e):
+        sp.tree_sum(self.bm, e, 0, self.nm)
+        return self.bm[e, 0]
+
+    @ti.func
+    def x_at(self, e, i, j):
+        """x̄_{k−i}, channel j (i = 0: this call's smoothed sensors)."""
+        out = self.xn[e, j]
+        if i > 0:
+            out = self.X[e, i - 1, j]
+        return out
+
+    @ti.func
+    def normalise(self, e):
+        """C from C_upd: indnorm 1 rows scaled by 0.3 κ/(‖(C_upd A)_i‖ + r); 0 the whole
+        matrix by κ/(‖C_upd A‖ + r), clipped to ±5; 2 κ C_upd (κ = synboost, r = 10^-reg_exp)."""
+        n, m = ti.static(self.ns, self.nm)
+        kappa, mode = self.p_synboost[e], self.p_indnorm[e]
+        reg = ti.pow(10.0, -self.p_reg_exp[e])
+        for i in range(m):
+            for k in range(m):
+                for j in range(n):
+                    self.bn[e, j] = self.C_upd[e, i, j] * self.A[e, j, k]
+                self.CA[e, i, k] = self.tree_n(e)
+            for k in range(m):
+                self.bm[e, k] = self.CA[e, i, k] * self.CA[e, i, k]
+            self.norm[e, i] = self.tree_m(e)            # ‖(C_upd A)_i‖²
+        total = 0.0
+        if mode == 0.0:
+            for i in range(m):
+                self.bm[e, i] = self.norm[e, i]
+            total = ti.sqrt(self.tree_m(e))
+        for i in range(m):
+            f = kappa
+            if mode == 1.0:
+                f = ROW_GAIN * kappa / (ti.sqrt(self.norm[e, i]) + reg)
+            elif mode == 0.0:
+                f = kappa / (total + reg)
+            for j in range(n):
+                c = self.C_upd[e, i, j] * f
+                if mode == 0.0:
+                    c = clip(c, C_MAX)
+                self.C[e, i, j] = c
+
+    @ti.func
+    def learn_controller(self, e, r):
+        n, m = ti.static(self.ns, self.nm)
+        th = ti.cast(self.p_timedist[e], ti.i32)
+        for j in range(n):
+            self.chi[e, j] = self.xn[e, j] - self.X[e, 0, j]
+            self.v[e, j] = self.x_at(e, th, j) - self.x_at(e, th + 1, j)
+        if self.p_chi_norm[e] != 0.0:
+            for j in range(n):
+                self.bn[e, j] = self.chi[e, j] * self.chi[e, j]
+            s = 1.0 / (ti.sqrt(self.tree_n(e)) + CHI_EPS)
+            for j in range(n):
+                self.chi[e, j] = self.chi[e, j] * s
+        for i in range(m):                          # μ = Aᵀχ
+            for j in range(n):
+                self.bn[e, j] = self.A[e, j, i] * self.chi[e, j]
+            self.mu[e, i] = self.tree_n(e)
+        w = reward_weight(r, self.rbar[e], self.p_reward_gain[e])
+        self.rbar[e] = self.rbar[e] + (r - self.rbar[e]) / self.p_reward_tau[e]
+        ur, eh = self.p_urate[e], self.p_eps_h[e]
+        for i in range(m):
+            for j in range(n):
+                d = ur * (self.mu[e, i] * self.v[e, j] - self.C_upd[e, i, j])
+                self.C_upd[e, i, j] = self.C_upd[e, i, j] + w * d
+            dh = -clip(eh * self.Y[e, 0, i], H_CLIP) - H_DECAY * self.h[e, i]
+            self.h[e, i] = self.h[e, i] + w * dh
+        self.normalise(e)
+
+    @ti.func
+    def learn_model(self, e, io: ti.template()):
+        """A += clip(ε_A ẋ ξᵀ, clip_model), ξ = ẏ − Aᵀẋ, ẋ = x̄_k − x̄_{k−1}, ẏ = y_{k−θ} − y_{k−θ−1}."""
+        n, m = ti.static(self.ns, self.nm)
+        th = ti.cast(self.p_timedist[e], ti.i32)
+        for j in range(n):
+            self.xf[e, j] = self.xn[e, j] - self.X[e, 0, j]
+        eA, cm = self.p_eps_A[e], self.p_clip_model[e]
+        for i in range(m):
+            ya = io.y[e, i]
+            if th > 0:
+                ya = self.Y[e, th - 1, i]
+            yb = self.Y[e, th, i]
+            for j in range(n):
+                self.bn[e, j] = self.A[e, j, i] * self.xf[e, j]
+            self.mu[e, i] = (ya - yb) - self.tree_n(e)     # ξ_i (μ is free scratch here)
+        for j in range(n):
+            for i in range(m):
+                self.A[e, j, i] = self.A[e, j, i] + clip(eA * (self.xf[e, j] * self.mu[e, i]), cm)
+
+    @ti.func
+    def act(self, e, step, t, io: ti.template()):
+        n, m = ti.static(self.ns, self.nm)
+        k = self.calls[e]
+        s4 = self.p_s4avg[e]
+        for j in range(n):
+            x = io.x[e, j]
+            if s4 > 1.0:
+                x = self.xbar[e, j] + (io.x[e, j] - self.xbar[e, j]) / s4
+            self.xn[e, j] = x
+        learn = self.p_learning[e] != 0.0 and ti.cast(k, ti.f64) >= self.p_warmup[e]
+        if learn:
+            self.learn_controller(e, io.reward[e])
+        for i in range(m):
+            for j in range(n):
+                self.bn[e, j] = self.C[e, i, j] * self.xn[e, j]
+            io.y[e, i] = ti.tanh(self.tree_n(e) + self.h[e, i])
+        if learn and self.p_eps_A[e] != 0.0 and self.p_learn_model[e] != 0.0:
+            self.learn_model(e, io)
+        for ii in range(HISTORY - 1):                    # shift: X[i] <- X[i-1], X[0] <- x̄_k
+            s = HISTORY - 1 - ii
+            for j in range(n):
+                self.X[e, s, j] = self.X[e, s - 1, j]
+            for i in range(m):
+                self.Y[e, s, i] = self.Y[e, s - 1, i]
+        for j in range(n):
+            self.X[e, 0, j] = self.xn[e, j]
+            self.xbar[e, j] = self.xn[e, j]
+        for i in range(m):
+            self.Y[e, 0, i] = io.y[e, i]
+        self.calls[e] = k + 1
+
+    @ti.func
+    def record(self, e, rec: ti.template(), slot, offset):
+        n, m = ti.static(self.ns, self.nm)
+        for i in range(m):
+            for j in range(n):
+                rec[e, slot, offset + i * n + j] = self.C[e, i, j]
+            rec[e, slot, offset + m * n + i] = self.h[e, i]
+        for j in range(n):
+            for i in range(m):
+                rec[e, slot, offset + m * n + m + j * m + i] = self.A[e, j, i]
