@@ -267,7 +267,7 @@ DEP_PARAMS = {
     "chi_norm": Param(0.0, 0.0, 1.0, "1 = normalised χ / (‖χ‖ + 0.001) (DEPNormRule); 0 = the plain rule",
                       integer=True),
     "eps_A": Param(0.0, 0.0, 100.0, "inverse-model learning rate (0 = fixed model A)"),
-    "learn_model": LEARNING_PARAMS["learn_model"],
+    "learn_model": Param(1.0, 0.0, 1.0, "0 = freeze the inverse model A", integer=True),
     "clip_model": Param(0.05, 0.0, 1e6, "elementwise clipping of ΔA (0 = none)"),
     "s4avg": LEARNING_PARAMS["s4avg"],
     "c_init": Param(0.0, -100.0, 100.0, "initial C_upd = C = c_init·I"),

@@ -38,7 +38,7 @@ def test_env_k_identical_in_batch_of_1_and_64():
 SCRIPT = textwrap.dedent("""
     import hashlib, numpy as np, taichi_so as ts
     h = hashlib.sha256()
-    for controller in ("so2", "ulr", "homeokinesis"):      # physics alone and with each learning rule
+    for controller in ("so2", "ulr", "homeokinesis", "pimax", "dep"):   # physics alone and with each learning rule
         sim = ts.Simulation("twowheeled", envs=64, seed=5, controller=controller,
                             params={"noise": 0.1, "wheel_size": np.linspace(1.0, 1.2, 64)})
         sim.run(steps=300, record=())

@@ -206,3 +206,147 @@ def test_simulation_learns_stays_symmetric_and_set_params(tmp_path):
         sim.set_params({"eps": -1})
     with pytest.raises(ParamError, match="unknown parameter 'epsilon'"):
         sim.set_params({"epsilon": 0.1})
+
+
+# -- PiMax and DEP -------------------------------------------------------------------------------
+
+def _rule_params(rule, T):
+    """Three envs of feature combinations; learning off for calls [T/3, T/2) in every env."""
+    learning = np.ones((T, E))
+    learning[T // 3:T // 2] = 0
+    if rule == "pimax":
+        return {"learning": learning, "eps": 0.01, "beta": 1.5, "c_init": 1.1, "h_init": 0.05,
+                "delta_x": [3, 2, 0], "metric": [1, 0, 1], "sigma": [1, 1, 0], "learn_S": [0, 1, 1],
+                "act_first": [1, 0, 1], "damping": [1e-5, 1e-3, 0], "s4avg": [1, 1, 3], "reward_gain": [0, 2.0, 0]}
+    return {"learning": learning, "urate": [0.1, 0.05, 0.2], "chi_norm": [0, 1, 1], "indnorm": [1, 0, 2],
+            "synboost": [5, 1.4, 0.5], "timedist": [1, 0, 4], "eps_A": [0, 0.05, 0.01], "s4avg": [1, 2, 1],
+            "reward_gain": [0, 2.0, 0], "c_init": [0, 0.5, 1.0], "eps_h": [0.1, 0, 0.05]}
+
+
+@pytest.mark.parametrize("rule", ["pimax", "dep"])
+@pytest.mark.parametrize("n, m", [(2, 2), (3, 2)])
+def test_new_rules_agree_with_reference(rule, n, m):
+    x, r = _stream(T_REF, n, seed=20 + 10 * n + m)
+    if rule == "pimax":
+        # Full PiMax on an open-loop stream of std 0.5 grows C to ~7 and saturates (the 1/g′²
+        # metric then scales by up to 400): rounding differences double every few hundred calls
+        # (1e-15 at call 223, 1e-8 at call 9182 in the reference itself vs the kernel). At std
+        # 0.25 it is not chaotic.
+        x = 0.5 * x
+    p = _rule_params(rule, T_REF)
+    out = ts.replay(rule, x, p, rewards=r, m=m)
+    ref = reference_replay(rule, x, p, rewards=r, m=m)
+    assert set(out) == {"y", "C", "h", "A", "xbar", "rbar"} | ({"S", "b", "Sigma"} if rule == "pimax" else {"C_upd"})
+    diffs = {k: float(np.max(np.abs(out[k] - ref[k])) / max(1.0, np.max(np.abs(ref[k])))) for k in out}
+    print(f"{rule} n={n} m={m}: max relative difference over {T_REF} calls: "
+          + ", ".join(f"{k} {v:.1e}" for k, v in diffs.items()))
+    assert max(diffs.values()) < 1e-12, diffs
+    assert all(np.all(np.isfinite(v)) for v in out.values())
+    for e in range(E):                 # every env learned, and stood still while learning was off
+        assert np.abs(out["C"][T_REF // 3 - 1, e] - out["C"][0, e]).max() > 0.01, e
+    off = slice(T_REF // 3, T_REF // 2)
+    for key in ("C", "h", "A", "rbar"):
+        assert np.array_equal(out[key][off], np.broadcast_to(out[key][T_REF // 3 - 1], out[key][off].shape)), key
+    assert not np.array_equal(out["C"][T_REF // 2 + 1], out["C"][T_REF // 2 - 1])
+
+
+def test_pimax_without_its_features_is_the_ulr_with_propagated_errors():
+    """Σ whitening, metric, clips, damping off, S learned, g′ = 1 − tanh² and learn-then-act:
+    PiMax is the ULR with delta_x = 3 (controller_spec §10.7)."""
+    x, r = _stream(T_REF, 2, seed=31)
+    common = {"eps": 0.01, "beta": 1.5, "eps_A": 0.1, "c_init": 1.1, "h_init": 0.05, "s_init": 0.05,
+              "warmup": 2, "delta_x": 3, "clip_dx": 0.0, "clip_C": 0.0, "clip_h": 0.0, "clip_model": 0.0,
+              "damping": 0.0, "reward_gain": [0, 1.0, 0], "s4avg": [1, 1, 2]}
+    reduced = dict(common, sigma=0, metric=0, gp_offset=1.0, damping_A=0.0, learn_S=1, act_first=0)
+    a = ts.replay("pimax", x, reduced, rewards=r, m=2)
+    b = ts.replay("ulr", x, common, rewards=r, m=2)
+    for key in KEYS:
+        assert np.max(np.abs(a[key] - b[key])) < 1e-12, key
+    assert np.abs(a["C"][-1] - a["C"][0]).max() > 0.05
+    full = ts.replay("pimax", x, common, rewards=r, m=2)       # each PiMax feature changes the run
+    for feature in ({"sigma": 1}, {"metric": 1}, {"gp_offset": 1.05}, {"act_first": 1}, {"learn_S": 0},
+                    {"damping_A": 1e-3}):
+        c = ts.replay("pimax", x, dict(reduced, **feature), rewards=r, m=2, outputs=("C",))
+        assert not np.allclose(c["C"][-1], a["C"][-1], atol=1e-9), feature
+    assert not np.allclose(full["C"][-1], a["C"][-1])
+
+
+@pytest.mark.parametrize("rule", ["pimax", "dep"])
+@pytest.mark.parametrize("n, m, sign", [(2, 2, 1.0), (3, 2, -1.0)])
+def test_new_rules_are_bitwise_mirror_equivariant(rule, n, m, sign):
+    T = 2000
+    mm = _mirror_map(n, m, sign)
+    x, r = _stream(T, n, seed=9)
+    x[:, 1] = mirror_vector(x[:, 0], mm.sensor_partner, mm.sensor_sign)
+    r[:, 1] = r[:, 0]
+    if rule == "pimax":
+        p = {"eps": 0.01, "beta": 1.5, "h_init": 0.0, "learn_S": 1, "reward_gain": 1.0, "warmup": 5}
+        keys = KEYS + ("Sigma",)
+    else:
+        p = {"eps_A": 0.05, "chi_norm": 1, "timedist": 2, "reward_gain": 1.0, "c_init": 0.5}
+        keys = ("y", "C", "h", "A", "xbar", "rbar", "C_upd")
+    out = ts.replay(rule, x, p, rewards=r, m=m, mirror=mm)
+    assert np.abs(out["C"][-1, 0] - out["C"][0, 0]).max() > 0.05
+
+    sp, ss, mp, ms = mm.sensor_partner, mm.sensor_sign, mm.motor_partner, mm.motor_sign
+    how = {"y": ("v", mp, ms), "h": ("v", mp, ms), "b": ("v", sp, ss), "xbar": ("v", sp, ss), "rbar": None,
+           "C": ("M", mp, ms, sp, ss), "C_upd": ("M", mp, ms, sp, ss), "A": ("M", sp, ss, mp, ms),
+           "S": ("M", sp, ss, sp, ss), "Sigma": ("M", sp, ss, sp, ss)}
+
+    def image(o):
+        """The mirror image of env 0's outputs."""
+        im = {}
+        for k in keys:
+            h = how[k]
+            im[k] = o[k][:, 0] if h is None else (mirror_vector(o[k][:, 0], *h[1:]) if h[0] == "v"
+                                                 else mirror_rows_cols(o[k][:, 0], *h[1:]))
+        return im
+
+    mirrored = image(out)
+    for key in keys:
+        assert np.array_equal(mirrored[key], out[key][:, 1]), (key, np.abs(mirrored[key] - out[key][:, 1]).max())
+    if rule == "pimax":   # the whitening solve needs the sensor pair basis
+        plain = ts.replay(rule, x, p, rewards=r, m=m)
+        assert not np.array_equal(image(plain)["C"], plain["C"][:, 1])
+    x[50, 1, 0] += 1e-12          # sharp: a 1e-12 change of one sensor value of env 1 breaks it
+    out = ts.replay(rule, x, p, rewards=r, m=m, mirror=mm)
+    assert not np.array_equal(image(out)["C"], out["C"][:, 1])
+
+
+@pytest.mark.parametrize("rule", ["pimax", "dep"])
+def test_new_rules_in_the_simulation_set_params_and_symmetry(rule, tmp_path):
+    sim = ts.Simulation("twowheeled", envs=1, controller=rule, params={"h_init": 0.2})
+    s = sim.snapshot()
+    s["base_vel"][0] = [0.0, 0.7, 0.0, 1.2, 0.0, -0.1]
+    s["qd"][0, 1:3] = 3.0
+    sim.restore(s)
+    out = sim.run(steps=300)
+    s = sim.snapshot()
+    assert np.array_equal(out["C"][-1], s["ctrl_C"])
+    assert np.abs(out["C"][-1] - out["C"][0]).max() > 1e-3          # it learned
+    assert mirror_defect(sim.mirror(s), s) == 0.0                   # and stayed exactly symmetric
+    sim.set_params({"learning": 0})
+    out = sim.run(steps=50)
+    assert np.array_equal(out["C"], np.broadcast_to(s["ctrl_C"], out["C"].shape))
+    sim.set_params({"learning": 1})
+    assert not np.array_equal(sim.run(steps=20)["C"][-1], s["ctrl_C"])
+    sim.save(tmp_path / "s.npz")
+    other = ts.Simulation.load(tmp_path / "s.npz")
+    a, b = sim.run(steps=30), other.run(steps=30)
+    assert np.array_equal(a["C"], b["C"]) and np.array_equal(a["y"], b["y"])
+    with pytest.raises(ParamError, match="unknown parameter 'zeta_max'"):
+        sim.set_params({"zeta_max": 1.0})
+
+
+def test_new_rules_parameter_tables_match_the_reference():
+    from taichi_so.controllers import DEP_PARAMS, PIMAX_PARAMS
+    from taichi_so.reference import DEP_DEFAULTS, PIMAX_DEFAULTS
+    assert {k: p.default for k, p in PIMAX_PARAMS.items()} == PIMAX_DEFAULTS
+    assert {k: p.default for k, p in DEP_PARAMS.items()} == DEP_DEFAULTS
+    shared = ("eps", "eps_A", "beta", "c_init", "h_init", "s4avg", "learning", "learn_model", "reward_gain",
+              "reward_tau")
+    for name in shared:            # shared names mean the same (same documented meaning) where present
+        for table in (PIMAX_PARAMS, DEP_PARAMS):
+            if name in table and name not in ("eps", "eps_A", "beta", "c_init"):
+                a, b = table[name], LEARNING_PARAMS[name]
+                assert (a.default, a.lo, a.hi, a.integer) == (b.default, b.lo, b.hi, b.integer), name

@@ -6,16 +6,25 @@ import pytest
 import taichi_so as ts
 from conftest import env_slice, mirror_defect, state_hash
 
-RULES = ["ulr", "homeokinesis"]
-PARAMS = {"noise": 0.05, "eps": 0.05, "eps_A": 0.1, "s4avg": 2, "clip_C": 0.05, "clip_h": 0.05, "clip_model": 0.1,
-          "zeta_max": 1.0, "wheel_size": 1.1}
+RULES = ["ulr", "homeokinesis", "pimax", "dep"]
+COMMON = {"noise": 0.05, "wheel_size": 1.1, "s4avg": 2}
+RULE_PARAMS = {
+    "ulr": {"eps": 0.05, "eps_A": 0.1, "clip_C": 0.05, "clip_h": 0.05, "clip_model": 0.1},
+    "homeokinesis": {"eps": 0.05, "eps_A": 0.1, "clip_C": 0.05, "clip_h": 0.05, "clip_model": 0.1, "zeta_max": 1.0},
+    "pimax": {"eps": 0.01, "beta": 1.5, "learn_S": 1, "warmup": 5},    # Σ whitening, metric, act first: LPZRobots
+    "dep": {"eps_A": 0.05, "chi_norm": 1, "c_init": 0.5},
+}
+
+
+def params(rule):
+    return {**COMMON, **RULE_PARAMS[rule]}
 
 
 @pytest.mark.parametrize("rule", RULES)
 def test_learning_runs_are_bit_exact(rule):
     E, k = 64, 21
-    a = ts.Simulation("twowheeled", envs=E, seed=5, controller=rule, params=PARAMS)
-    b = ts.Simulation("twowheeled", envs=E, seed=5, controller=rule, params=PARAMS)
+    a = ts.Simulation("twowheeled", envs=E, seed=5, controller=rule, params=params(rule))
+    b = ts.Simulation("twowheeled", envs=E, seed=5, controller=rule, params=params(rule))
     ra = a.run(steps=240, record_every=6)
     rb = [b.run(steps=40, record_every=6) for _ in range(6)]                  # launch split
     assert state_hash(a.snapshot()) == state_hash(b.snapshot())
@@ -26,14 +35,14 @@ def test_learning_runs_are_bit_exact(rule):
     a.restore(snap)
     again = a.run(steps=100, record=("controller",))
     assert np.array_equal(cont["C"], again["C"]) and np.array_equal(cont["A"], again["A"])
-    one = ts.Simulation("twowheeled", envs=1, seed=ts.env_seeds(5, E)[k:k + 1], controller=rule, params=PARAMS)
+    one = ts.Simulation("twowheeled", envs=1, seed=ts.env_seeds(5, E)[k:k + 1], controller=rule, params=params(rule))
     one.run(steps=240, record=())                                             # batch of 1 vs 64
     assert state_hash(one.snapshot()) == state_hash(env_slice(b.snapshot(), k))
 
 
 @pytest.mark.parametrize("rule", RULES)
 def test_learning_mirror_image_starts_stay_mirrored(rule):
-    p = {k: v for k, v in PARAMS.items() if k != "noise"}
+    p = {k: v for k, v in params(rule).items() if k != "noise"}
     sim = ts.Simulation("twowheeled", envs=2, controller=rule, params=p)
     s = sim.snapshot()
     rng = np.random.default_rng(2)

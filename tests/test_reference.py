@@ -306,7 +306,9 @@ def test_unknown_parameter_and_bad_shapes_raise():
     with pytest.raises(ValueError, match="'eps'"):
         reference_replay("ulr", x, {"eps": np.ones(3)})
     with pytest.raises(ValueError, match="rule"):
-        reference_replay("dep", x)
+        reference_replay("sox", x)
+    with pytest.raises(ValueError, match="'zeta_max'"):
+        reference_replay("dep", x, {"zeta_max": 1.0})
     with pytest.raises(ValueError):
         reference_replay("ulr", x[0])
     with pytest.raises(ValueError, match="rewards"):
@@ -335,3 +337,73 @@ def test_controller_params_persist_and_step_overrides():
     ctrl.step(x[0, 0], {"learning": 0})
     assert np.array_equal(ctrl.state["C"], ref["C"][-1, 0])
     assert ctrl.params["learning"] == 1.0
+
+
+# 8. PiMax and DEP by hand ----------------------------------------------------------------------
+
+def test_pimax_first_learning_call_by_hand():
+    """n = m = 1, LPZRobots' defaults except warmup 2: the first learning call (k = 2) with
+    ξ_{k−1} = 0, so δs₁ = 0 and only the model and Σ move; then k = 3 by hand."""
+    from taichi_so.reference import PIMAX_DEFAULTS as P
+    xs = [0.3, -0.2, 0.5, 0.1]
+    out = reference_replay("pimax", np.array(xs).reshape(4, 1, 1), {"warmup": 2, "eps": 0.01, "beta": 1.5})
+    c, h, a, s, b, sig = 1.0, 0.0, 1.0, 0.05, 0.0, 0.01
+    y = [math.tanh(c * xs[0]), math.tanh(c * xs[1])]       # act first: y_k with C before the update
+    # k = 2
+    y.append(math.tanh(c * xs[2]))
+    xi2 = xs[2] - (a * y[1] + s * xs[1] + b)
+    t = math.tanh(c * xs[1] + h)
+    gp = 1.05 - t * t
+    ds0 = float(np.clip((a * gp * c + s) * 0.0 + xi2, -0.1, 0.1))
+    sig = sig + 0.01 * (ds0 * ds0 - sig)
+    a = a + float(np.clip(P["eps_A"] * xi2 * t, -0.1, 0.1))
+    a = a + float(np.clip(1e-5 * (1.0 - a) ** 3, -0.1, 0.1))
+    b = b + float(np.clip(P["eps_A"] * xi2 - 1e-5 * b, -0.1, 0.1))
+    c = c + float(np.clip(1e-5 * (1.2 - c) ** 3, -0.05, 0.05))     # δs₁ = 0: only the damping moves C
+    assert out["C"][2, 0, 0, 0] == pytest.approx(c, abs=1e-15)
+    assert out["Sigma"][2, 0, 0, 0] == pytest.approx(sig, abs=1e-15)
+    assert out["A"][2, 0, 0, 0] == pytest.approx(a, abs=1e-15)
+    assert out["b"][2, 0, 0] == pytest.approx(b, abs=1e-15)
+    # k = 3: δs₁ = ξ₂, δs₀ = clip(L ξ₂ + ξ₃)
+    y.append(math.tanh(c * xs[3] + h))
+    xi3 = xs[3] - (a * y[2] + s * xs[2] + b)
+    t = math.tanh(c * xs[2] + h)
+    gp = 1.05 - t * t
+    ds0 = float(np.clip((a * gp * c + s) * xi2 + xi3, -0.1, 0.1))
+    sig = sig + 0.01 * (ds0 * ds0 - sig)
+    u = ds0 / (sig + 1e-4)
+    dy = gp * a * u
+    gamma = 2 * 1.5 * (c * xi2) * dy
+    em = 0.01 / gp ** 2
+    dC = float(np.clip(em * (dy * xi2 - gamma * y[2] * xs[2]), -0.015, 0.015))
+    dh = float(np.clip(-em * gamma * y[2], -0.05, 0.05))
+    c3 = c + dC
+    c3 = c3 + float(np.clip(1e-5 * (1.2 - c3) ** 3, -0.05, 0.05))
+    assert out["y"][:, 0, 0] == pytest.approx(y, abs=1e-15)
+    assert out["C"][3, 0, 0, 0] == pytest.approx(c3, abs=1e-14)
+    assert out["h"][3, 0, 0] == pytest.approx(h + dh, abs=1e-15)
+    assert abs(dC) > 1e-4 and abs(dh) > 1e-5
+
+
+def test_dep_two_calls_by_hand():
+    """n = m = 2, defaults (urate 0.1, synboost 5, per-motor normalisation, θ = 1, eps_h 0.1)."""
+    x = np.array([[0.2, -0.1], [0.5, 0.3], [0.1, 0.4]]).reshape(3, 1, 2)
+    out = reference_replay("dep", x, {"c_init": 0.5})
+    Cu = 0.5 * np.eye(2)
+    h = np.zeros(2)
+    X = np.zeros((3, 2))                                       # x̄ history, newest first
+    Y = np.zeros((2, 2))
+    for k in range(3):
+        chi = x[k, 0] - X[0]
+        v = X[0] - X[1]                                        # θ = 1
+        Cu = Cu + 0.1 * (np.outer(chi, v) - Cu)                # A = I: μ = χ
+        C = Cu * (1.5 / (np.sqrt((Cu ** 2).sum(axis=1)) + 1e-12))[:, None]
+        h = h + (-np.clip(0.1 * Y[0], -0.05, 0.05) - 0.001 * h)
+        y = np.tanh(C @ x[k, 0] + h)
+        assert out["C_upd"][k, 0] == pytest.approx(Cu, abs=1e-15)
+        assert out["C"][k, 0] == pytest.approx(C, abs=1e-13)
+        assert out["y"][k, 0] == pytest.approx(y, abs=1e-14)
+        X = np.vstack([x[k, 0], X[:-1]])
+        Y = np.vstack([y, Y[:-1]])
+    norms = np.sqrt((out["C"][2, 0] ** 2).sum(axis=1))
+    assert norms == pytest.approx([1.5, 1.5], abs=1e-9), norms   # rows of C A: norm 0.3 κ (less the 1e-12 regulariser)
