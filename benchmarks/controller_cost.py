@@ -13,7 +13,10 @@ How
   Every (rule, n) gets a warm-up replay of one chunk (it compiles the replay kernel, or loads
   it from Taichi's offline cache), then `repeats` timed replays of `calls` calls each, best
   one counts. Learning is on in every call (warmup 2), homeokinesis with LPZRobots' update
-  clipping and zeta_max = 1 so that the random stream does not drive it to NaN. Only y is
+  clipping and zeta_max = 1 so that the random stream does not drive it to NaN, PiMax with all
+  its features (Σ whitening: an n×n Cholesky solve per call), DEP with a learned inverse model.
+  The last column is the cost relative to the ULR at the same n (the target: PiMax and DEP
+  within 2x). Only y is
   copied back (outputs=("y",)), so the time is the controller's, not the output transfer's.
 
     python benchmarks/controller_cost.py               # -> benchmarks/out/controller_cost.json
@@ -34,13 +37,16 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = ROOT / "benchmarks" / "out" / "controller_cost.json"
 SIZES = (2, 18, 19)
-RULES = ("fixed", "ulr", "homeokinesis")
+RULES = ("fixed", "ulr", "homeokinesis", "pimax", "dep")
 CHUNK = 256
 PARAMS = {
     "fixed": {"c": 1.0},
     "ulr": {"eps": 0.05},
     "homeokinesis": {"eps": 0.01, "clip_C": 0.05, "clip_h": 0.05, "clip_model": 0.1, "zeta_max": 1.0},
+    "pimax": {"warmup": 2},                  # LPZRobots' PiMax: Σ whitening, metric, clips, damping all on
+    "dep": {"eps_A": 0.01},                  # DEP with its inverse model learned (the costlier variant)
 }
+BASE = "ulr"                                 # the ratio column: cost relative to the ULR at the same n
 
 
 def measure(ts, rule, n, envs, calls, repeats):
@@ -79,13 +85,17 @@ def main(argv=None):
     rows = []
     print(f"controller cost, {args.envs} envs, {info['threads']} thread(s), {args.calls} calls, "
           f"best of {args.repeats} (taichi {info['taichi']}, {info['arch']})")
-    print(f"{'rule':<14}{'n = m':>6}{'us/call/env':>14}{'calls/s':>14}")
-    for rule in RULES:
+    print(f"{'rule':<14}{'n = m':>6}{'us/call/env':>14}{'calls/s':>14}{'x ' + BASE:>10}")
+    base = {}
+    for rule in (BASE,) + tuple(r for r in RULES if r != BASE):
         for n in args.sizes:
             r = measure(ts, rule, n, args.envs, args.calls, args.repeats)
+            base.setdefault(n, r["us_per_call_per_env"]) if rule == BASE else None
+            r["ratio_to_" + BASE] = r["us_per_call_per_env"] / base[n]
             rows.append(r)
             flag = "" if r["finite"] else "   (non-finite output)"
-            print(f"{rule:<14}{n:>6}{r['us_per_call_per_env']:>14.3f}{r['calls_per_s']:>14.3g}{flag}", flush=True)
+            print(f"{rule:<14}{n:>6}{r['us_per_call_per_env']:>14.3f}{r['calls_per_s']:>14.3g}"
+                  f"{r['ratio_to_' + BASE]:>10.2f}{flag}", flush=True)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(dict(date=datetime.datetime.now().isoformat(timespec="seconds"), envs=args.envs,
