@@ -1,9 +1,11 @@
-"""Fig. 6: the learning on-off scenario for the TWOWHEELED under the ULR at eps = 0.001; the
-paper: with learning off (C, h frozen) a new regular pattern spins off the circular pattern,
-and with learning on again the robot returns to the circular pattern.
+"""Fig. 6: the learning on-off scenario for the TWOWHEELED under the learning rule (default the
+ULR) at eps = 0.001; the paper: with learning off (C, h frozen) a new regular pattern spins off
+the circular pattern, and with learning on again the robot returns to the circular pattern.
 
-One batch, SEEDS seeds per condition: both readings of delta x_{t+1} (_twowheeled.READINGS)
-at eps = 0.001 and the 'propagated' reading at eps = 0.01 (where C grows a rotation part).
+One batch, SEEDS seeds per condition: the rule's two readings (_twowheeled.RULES; for the ULR
+'measured' and 'propagated' delta x_{t+1}) at eps = 0.001 and the second reading at eps = 0.01
+(where the ULR's C grows a rotation part); eps is the rule's rate parameter (urate for DEP).
+The noise follows the protocol (paper: only the first 5 s of the first run).
 Learning on for SECONDS (Fig. 4's run), then twice: learning off (set_params learning = 0)
 for OFF_S, on again for ON_S. Each phase is described by its last
 half: the mean and the std of the (1 s averaged) planar speed and yaw rate, D = (mean v,
@@ -15,10 +17,13 @@ Counted per seed and off-phase:
   return     the off phase differed from the on phase before (d > DIFFER) and the on phase
              after is back: d(on after, on before) < DIFFER
   in CP      the on phase before the switch was a 'circular pattern' (the paper's premise)
+  alive      learning alive in the last third of the first run (_twowheeled.liveness); each
+             phase also reports its median C_motion and sensor_std (an off phase has C_motion 0)
 The figure shows env 0 of each condition (always the first seed): its path coloured by phase,
 the off-phase paths, and C over time.
 
     taichi-so figure fig6_learning_on_off [--smoke] [--seeds K] [--seconds S] [--out DIR]
+                                          [--controller ulr|pimax|dep] [--protocol paper|noisy]
 """
 import argparse
 
@@ -32,9 +37,14 @@ OFF_S, ON_S, CYCLES = 600.0, 600.0, 2
 DIFFER = 0.2
 FLOOR = 0.1     # m/s and rad/s: differences between two near-rests do not count
 REGULAR = ("circle", "circular pattern", "aligned pattern")
-CONDITIONS = [dict(key="measured eps=0.001", eps=0.001, **tw.READINGS["measured"]),
-              dict(key="propagated eps=0.001", eps=0.001, **tw.READINGS["propagated"]),
-              dict(key="propagated eps=0.01", eps=0.01, **tw.READINGS["propagated"])]
+
+
+def conditions(cfg):
+    """[(key, params)]: both readings at eps = 0.001 (the paper's), the second at eps = 0.01."""
+    first, second = cfg.reading_names[:2]
+    return [(f"{first} {cfg.rate_key(0.001)}", dict(eps=0.001, **cfg.readings[first])),
+            (f"{second} {cfg.rate_key(0.001)}", dict(eps=0.001, **cfg.readings[second])),
+            (f"{second} {cfg.rate_key(0.01)}", dict(eps=0.01, **cfg.readings[second]))]
 
 
 def describe(out, w):
@@ -58,18 +68,24 @@ def main(argv=None):
     seeds, seconds = tw.sizes(args)
     scale = seconds / tw.SECONDS
     off_s, on_s = OFF_S * max(scale, 1 / 6), ON_S * max(scale, 1 / 6)
+    cfg = tw.config(args)
 
-    sim = tw.batch([{k: v for k, v in c.items() if k != "key"} for c in CONDITIONS], seeds, seed=args.seed)
+    conds = conditions(cfg)
+    sim = tw.batch([dict(p, key=k) for k, p in conds], seeds, cfg, seed=args.seed)
     first, start = tw.run(sim, seconds)
+    res = tw.measure(first, start)
     every = max(1, int(round(tw.RECORD_DT / sim.dt)))
     phases = [("on", first, slice(start + (len(first["time"]) - start) // 2, None))]
     for _ in range(CYCLES):
         for state, dur in (("off", off_s), ("on", on_s)):
             sim.set_params({"learning": 0.0 if state == "off" else 1.0})
-            o = sim.run(steps=int(round(dur / sim.dt)) // every * every, record=("base", "controller"), record_every=every)
+            o = sim.run(steps=int(round(dur / sim.dt)) // every * every, record=("base", "sensors", "controller"),
+                        record_every=every)
             phases.append((state, o, slice(len(o["time"]) // 2, None)))
     desc = [describe(o, w) for _, o, w in phases]
-    rows = {c["key"]: range(i * seeds, (i + 1) * seeds) for i, c in enumerate(CONDITIONS)}
+    live = [tw.liveness(o, w.start) for _, o, w in phases]
+    rows = {k: range(i * seeds, (i + 1) * seeds) for i, (k, _) in enumerate(conds)}
+    conditions_ = {k: tw.condition_summary(res, list(envs), seeds) for k, envs in rows.items()}
 
     per_seed, claims = [], {}
     for key, envs in rows.items():
@@ -91,14 +107,24 @@ def main(argv=None):
                         ("premise: on phase before the switch is a circular pattern", in_cp)):
             f = dict(holds=int(k), of=n, fraction=round(k / n, 3))
             claims[f"{name}: {key}"] = dict(f, verdict=tw.verdict(f))
+    claims.update(tw.alive_claims(res, {k: list(envs) for k, envs in rows.items()}))
     result = dict(figure=NAME, seeds=seeds, first_on_s=seconds, off_s=off_s, on_s=on_s, cycles=CYCLES, differ=DIFFER,
-                  claims=claims, descriptor="D = (mean speed, mean yaw rate, std speed, std yaw rate), last half of each phase",
+                  claims=claims, conditions=conditions_,
+                  descriptor="D = (mean speed, mean yaw rate, std speed, std yaw rate), last half of each phase",
                   phases=[dict(state=s, labels={key: {lab: [d[0][e] for e in envs].count(lab) for lab in set(d[0][e] for e in envs)}
                                                 for key, envs in rows.items()},
-                               D_env0={key: np.round(d[1][envs[0]], 4).tolist() for key, envs in rows.items()})
-                          for (s, _, _), d in zip(phases, desc)],
+                               D_env0={key: np.round(d[1][envs[0]], 4).tolist() for key, envs in rows.items()},
+                               median={key: {k: float(np.nanmedian(lv[k][list(envs)])) for k in ("C_motion", "sensor_std")
+                                             if k in lv} for key, envs in rows.items()},
+                               alive={key: tw.count(lv["alive"], list(envs)) for key, envs in rows.items()})
+                          for (s, _, _), d, lv in zip(phases, desc, live)],
                   per_seed=per_seed, diverged={**sim.diverged})
-    tw.write(args.out, NAME, result, plot(phases, rows))
+    tw.write(args.out, NAME, result, cfg, plot(phases, rows))
+    tw.print_liveness(conditions_)
+    print("phase  condition: median C_motion, sensor_std (last half of each phase)")
+    for ph in result["phases"]:
+        for key, m in ph["median"].items():
+            print(f"{ph['state']:>5s}  {key}: {m.get('C_motion', float('nan')):.2e}, {m.get('sensor_std', float('nan')):.2e}")
     for k, c in claims.items():
         print(f"claim: {k}: {c['verdict']}")
     return result

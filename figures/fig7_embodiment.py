@@ -1,18 +1,22 @@
-"""Fig. 7: the role of embodiment for the TWOWHEELED under the ULR (eps = 0.001, c_init = 1.2):
-wheel size 1.1 (the paper: an aligned wiggly pattern), 1.15 (circular again, other fine
-structure) and the 1.5:1.75 fore-aft asymmetry with wheel size 1.2 (mostly circular, less
-regular).
+"""Fig. 7: the role of embodiment for the TWOWHEELED under the learning rule (default the ULR;
+eps = 0.001, c_init = 1.2): wheel size 1.1 (the paper: an aligned wiggly pattern), 1.15
+(circular again, other fine structure) and the 1.5:1.75 fore-aft asymmetry with wheel size 1.2
+(mostly circular, less regular).
 
-One batch of the three bodies x both readings of delta x_{t+1} (_twowheeled.READINGS) x
-SEEDS seeds from the same starts; the asymmetry is the body parameter fore_aft_ratio =
-1.5 / 1.75 (bodies/twowheeled.py says how it is read). Each env's
-last third is labelled by metrics.classify; claims are counted as
+One batch of the three bodies x the rule's two readings (_twowheeled.RULES; for the ULR
+'measured' and 'propagated' delta x_{t+1}) x SEEDS seeds from the same starts; eps is the
+rule's rate parameter (urate for DEP), and the caption's cInit = 1.2 is passed to every rule
+(DEP too). The asymmetry is the body parameter fore_aft_ratio = 1.5 / 1.75
+(bodies/twowheeled.py says how it is read). Each env's last third is labelled by
+metrics.classify; claims are counted as
   size 1.1         label 'aligned pattern'
   size 1.15        label 'circular pattern'
   1.2, 1.5:1.75    label 'circular pattern'
+  alive            learning alive in the last third (_twowheeled.liveness), per condition
 The figure shows env 0 of each body and reading (always the first seed) and the label counts.
 
     taichi-so figure fig7_embodiment [--smoke] [--seeds K] [--seconds S] [--out DIR]
+                                     [--controller ulr|pimax|dep] [--protocol paper|noisy]
 """
 import argparse
 
@@ -26,7 +30,13 @@ BODIES = [
     dict(key="wheel 1.15", wheel_size=1.15, fore_aft_ratio=1.0, claim="circular pattern"),
     dict(key="wheel 1.2, 1.5:1.75", wheel_size=1.2, fore_aft_ratio=1.5 / 1.75, claim="circular pattern"),
 ]
-CONDITIONS = [dict(b, key=f"{r}: {b['key']}", delta_x=d["delta_x"]) for r, d in tw.READINGS.items() for b in BODIES]
+
+
+def conditions(cfg):
+    """[(key, claim, params)]: the rule's readings x BODIES, key f"{reading}: {body}"."""
+    return [(f"{r}: {b['key']}", b["claim"], dict(eps=0.001, c_init=C_INIT, wheel_size=b["wheel_size"],
+                                                   fore_aft_ratio=b["fore_aft_ratio"], **d))
+            for r, d in cfg.readings.items() for b in BODIES]
 
 
 def main(argv=None):
@@ -34,24 +44,26 @@ def main(argv=None):
     tw.add_args(ap)
     args = ap.parse_args(argv)
     seeds, seconds = tw.sizes(args)
+    cfg = tw.config(args)
 
-    conds = [dict(eps=0.001, c_init=C_INIT, wheel_size=c["wheel_size"], fore_aft_ratio=c["fore_aft_ratio"],
-                  delta_x=c["delta_x"]) for c in CONDITIONS]
-    sim = tw.batch(conds, seeds, seed=args.seed)
+    conds = conditions(cfg)
+    sim = tw.batch([dict(p, key=k) for k, _, p in conds], seeds, cfg, seed=args.seed)
     out, start = tw.run(sim, seconds)
     res = tw.measure(out, start)
-    rows = {c["key"]: slice(i * seeds, (i + 1) * seeds) for i, c in enumerate(CONDITIONS)}
-    conditions = {k: tw.condition_summary(res, s, seeds) for k, s in rows.items()}
+    rows = {k: slice(i * seeds, (i + 1) * seeds) for i, (k, _, _) in enumerate(conds)}
+    conditions_ = {k: tw.condition_summary(res, s, seeds) for k, s in rows.items()}
     claims = {}
-    for c in CONDITIONS:
-        f = tw.fraction(res, rows[c["key"]], (c["claim"],))
-        claims[c["key"]] = dict(f, claim=c["claim"], verdict=tw.verdict(f))
-    result = dict(figure=NAME, seeds=seeds, seconds=seconds, c_init=C_INIT, conditions=conditions, claims=claims,
+    for key, claim, _ in conds:
+        f = tw.fraction(res, rows[key], (claim,))
+        claims[key] = dict(f, claim=claim, verdict=tw.verdict(f))
+    claims.update(tw.alive_claims(res, rows))
+    result = dict(figure=NAME, seeds=seeds, seconds=seconds, c_init=C_INIT, conditions=conditions_, claims=claims,
                   per_env={k: tw.per_env(res, range(s.start, s.stop)) for k, s in rows.items()},
                   diverged={**sim.diverged})
-    tw.write(args.out, NAME, result, plot(out, start, rows, conditions))
+    tw.write(args.out, NAME, result, cfg, plot(out, start, rows, conditions_))
+    tw.print_liveness(conditions_)
     for k, c in claims.items():
-        print(f"claim {k}: {c['claim']}: {c['verdict']}")
+        print(f"claim {k}: {c['verdict']}" if k.startswith(tw.ALIVE_CLAIM) else f"claim {k}: {c['claim']}: {c['verdict']}")
     return result
 
 

@@ -1,21 +1,29 @@
-"""Beyond the paper: does the ULR's C become SO(2) on the TWOWHEELED, and does a circular
-pattern appear, for other readings of the parameters the paper leaves open? One factor at a
-time around two base settings: the Fig. 4 setting (measured delta x_{t+1}, eps = 0.001) and the
-propagated reading at eps = 0.01, where C grows a rotation part (Fig. 5).
+"""Beyond the paper: does the learning rule's C (default the ULR) become SO(2) on the
+TWOWHEELED, and does a circular pattern appear, for other readings of the parameters the paper
+leaves open? One factor at a time around two base settings: the Fig. 4 setting (the rule's
+first reading, for the ULR measured delta x_{t+1}, eps = 0.001) and the second reading at
+eps = 0.01 (for the ULR: propagated, where C grows a rotation part, Fig. 5). eps is the rule's
+rate parameter (urate for DEP).
 
-Factors: the perturbations the rule pairs (delta_x 1-3, docs/learning.md; first base only),
-beta, sensor noise strength and colour, s4avg, the model rate eps_A, c_init, eps and the
-control period dt (a separate batch per dt, since dt is shared by a batch). A last batch runs the same rule on an
-ideal plant without any body, x' = y + noise in two uncoupled channels (the 'autistic' map
-world with channels = 2), for delta_x 0, 2, 3 and eps = 0.001, 0.01, 0.1: what the rule does
-on its own. Per condition, SEEDS seeds; counted over the last third of each run:
+Factors: the rule's reading parameter over its other values (the ULR: the perturbations the
+rule pairs, delta_x 1-3, docs/learning.md; PiMax: delta_x; DEP: chi_norm; first base only),
+beta, sensor noise strength and colour, s4avg, the model rate eps_A, c_init, eps (first base
+only) and the control period dt (a separate batch per dt, since dt is shared by a batch). A
+factor the rule does not have (DEP: beta) is left out with a note. Noise strength and colour
+act for the protocol's noise interval (paper: the first 5 s only; noisy: the whole run). A
+last batch runs the same rule on an ideal plant without any body, x' = y + noise in two
+uncoupled channels (the 'autistic' map world with channels = 2), for the reading parameter at
+0, 2, 3 (delta_x; DEP: chi_norm 0, 1) and eps = 0.001, 0.01, 0.1: what the rule does on its
+own. Per condition, SEEDS seeds; counted over the last third of each run:
   SO(2)        so2_index < 0.1, |alpha| > 0.05 rad and rho > 0.5 (Fig. 5's test)
   labels       metrics.classify
+  alive        learning alive in the last third (_twowheeled.liveness)
 and the medians of the sizes of the symmetric and antisymmetric parts of C's off-diagonal,
 |C12 + C21| / 2 and |C21 - C12| / 2 (SO(2): the symmetric part vanishes; their signs differ
 from seed to seed, so the JSON gives the signed medians too).
 
     taichi-so figure so2_sensitivity [--smoke] [--seeds K] [--seconds S] [--out DIR]
+                                     [--controller ulr|pimax|dep] [--protocol paper|noisy]
 """
 import argparse
 
@@ -24,9 +32,9 @@ import numpy as np
 from taichi_so.figures import _twowheeled as tw
 
 NAME = "so2_sensitivity"
-BASES = {"measured": dict(), "propagated eps=0.01": dict(eps=0.01, delta_x=2)}
+READING = "reading"     # FACTORS' stand-in for the rule's reading parameter (delta_x, chi_norm)
 FACTORS = {
-    "delta_x": [1, 2, 3],
+    READING: None,      # the reading parameter's other integer values (ULR: delta_x 1, 2, 3)
     "eps": [0.01, 0.003],
     "beta": [1.0, 2.0, 3.0],
     "noise": [0.01, 0.03, 0.3],
@@ -35,18 +43,55 @@ FACTORS = {
     "eps_A": [0.01, 0.5],
     "c_init": [0.0, 0.5, 1.2],
 }
+FIRST_BASE_ONLY = (READING, "eps")
 DTS = [0.02, 0.05]
-IDEAL = [(d, e) for d in (0, 2, 3) for e in (0.001, 0.01, 0.1)]
+IDEAL_EPS = (0.001, 0.01, 0.1)
+IDEAL_DELTA_X = (0, 2, 3)
 
 
-def conditions():
+def reading_param(cfg):
+    """The parameter the rule's readings set (delta_x for ulr and pimax, chi_norm for dep)."""
+    names = {k for d in cfg.readings.values() for k in d}
+    assert len(names) == 1, cfg.readings
+    return names.pop()
+
+
+def bases(cfg):
+    first, second = cfg.reading_names[:2]
+    return {first: dict(eps=0.001, **cfg.readings[first]),
+            f"{second} {cfg.rate_key(0.01)}": dict(eps=0.01, **cfg.readings[second])}
+
+
+def factor_values(cfg, name, base):
+    """The values of factor name for the rule, or None if the rule lacks it."""
+    if name == READING:
+        param = reading_param(cfg)
+        rng = tw.param_range(param, cfg.controller)
+        if rng is None:
+            return None
+        lo, hi = int(np.ceil(rng[0])), int(np.floor(min(rng[1], 10)))
+        return [v for v in range(lo, hi + 1) if v != base[param]]
+    param = cfg.rate if name == "eps" else name
+    if not any(param in t for t in tw._tables(cfg.controller)):
+        return None
+    return FACTORS[name]
+
+
+def conditions(cfg):
     conds = []
-    for base, over in BASES.items():
+    for i, (base, over) in enumerate(bases(cfg).items()):
         conds.append(dict(over, key=f"{base}: base"))
-        for name, values in FACTORS.items():
-            if name in over or (name == "delta_x" and over):
+        for name in FACTORS:
+            if name in FIRST_BASE_ONLY and i > 0:
                 continue
-            conds += [dict(over, key=f"{base}: {name}={v:g}", **{name: v}) for v in values]
+            values = factor_values(cfg, name, over)
+            if values is None:
+                cfg.note(f"controller '{cfg.controller}' has no parameter '{name}': factor left out")
+                continue
+            param = reading_param(cfg) if name == READING else name
+            for v in values:
+                label = cfg.rate_key(v) if name == "eps" else f"{param}={v:g}"
+                conds.append(dict(over, key=f"{base}: {label}", **{param: v}))
     return conds
 
 
@@ -62,28 +107,30 @@ def summarise(res, rows, out):
     return table
 
 
-def ideal_plant(seeds, seconds, seed, conditions):
-    """The ULR on x' = y + noise (two uncoupled channels), SEEDS seeds per (delta_x, eps), in
-    one batch."""
-    import taichi_so as ts
-    from taichi_so.figures._twowheeled import SETTING
+def ideal_conditions(cfg):
+    param = reading_param(cfg)
+    values = IDEAL_DELTA_X if param == "delta_x" else sorted({d[param] for d in cfg.readings.values()})
+    return [(param, v, e) for v in values for e in IDEAL_EPS]
 
-    p = {k: SETTING[k] for k in ("c_init", "beta", "eps_A", "noise", "noise_tau", "dt")}
-    sim = ts.Simulation("autistic", envs=len(conditions) * seeds, seed=np.tile(ts.env_seeds(seed, seeds), len(conditions)),
-                        controller="ulr", params=dict(p, channels=2, a=1.0,
-                                                      delta_x=np.repeat([d for d, _ in conditions], seeds),
-                                                      eps=np.repeat([e for _, e in conditions], seeds)))
-    out = sim.run(seconds=seconds, record=("controller",), record_every=max(1, int(round(1.0 / sim.dt))))
+
+def ideal_plant(seeds, seconds, seed, conditions, cfg):
+    """The rule on x' = y + noise (two uncoupled channels), SEEDS seeds per (reading, eps), in
+    one batch, under the protocol's noise."""
+    keys = [f"ideal {param}={v:g} {cfg.rate_key(e)}" for param, v, e in conditions]
+    sim = tw.batch([dict(channels=2, a=1.0, eps=e, key=k, **{param: v}) for (param, v, e), k in zip(conditions, keys)],
+                   seeds, cfg, seed=seed, body="autistic")
+    out = sim.run(seconds=seconds, record=("sensors", "controller"), record_every=max(1, int(round(1.0 / sim.dt))))
     start = 2 * len(out["time"]) // 3
     C = out["C"][start:]
-    res = tw.controller_structure(C)
+    res = dict(tw.controller_structure(C), **tw.liveness(out, start))
     so2 = tw.so2_test(res)
     table = {}
-    for i, (dx, eps) in enumerate(conditions):
+    for i, key in enumerate(keys):
         s = slice(i * seeds, (i + 1) * seeds)
-        table[f"ideal delta_x={dx} eps={eps:g}"] = dict(
-            seeds=seeds, so2=int(so2[s].sum()), labels={}, C_env0=np.round(C[-1, s.start], 4).tolist(),
-            median=tw.structure_medians(res, np.arange(s.start, s.stop)))
+        c = tw.condition_summary(res, s, seeds)
+        c["so2"] = int(so2[s].sum())
+        c["C_env0"] = np.round(C[-1, s.start], 4).tolist()
+        table[key] = c
     return table
 
 
@@ -94,31 +141,37 @@ def main(argv=None):
     seeds, seconds = tw.sizes(args)
     if args.seeds is None and not args.smoke:
         seeds = 8
+    cfg = tw.config(args)
 
-    conds = conditions()
+    conds = conditions(cfg)
     if args.smoke:      # the setting and one factor
         conds = conds[:2]
-    sim = tw.batch([{k: v for k, v in c.items() if k != "key"} for c in conds], seeds, seed=args.seed)
+    sim = tw.batch(conds, seeds, cfg, seed=args.seed)
     out, start = tw.run(sim, seconds)
     rows = {c["key"]: slice(i * seeds, (i + 1) * seeds) for i, c in enumerate(conds)}
     table = summarise(tw.measure(out, start), rows, out)
     diverged = {"main": {**sim.diverged}}
     for dt in DTS[:1] if args.smoke else DTS:
-        sim = tw.batch([dict(over, dt=dt, substeps=int(round(dt / 0.001))) for over in BASES.values()], seeds,
-                       seed=args.seed)
+        dt_conds = [dict(over, dt=dt, substeps=int(round(dt / 0.001)), key=f"{base}: dt={dt:g}")
+                    for base, over in bases(cfg).items()]
+        sim = tw.batch(dt_conds, seeds, cfg, seed=args.seed)
         o, st = tw.run(sim, seconds)
-        dt_rows = {f"{base}: dt={dt:g}": slice(i * seeds, (i + 1) * seeds) for i, base in enumerate(BASES)}
+        dt_rows = {c["key"]: slice(i * seeds, (i + 1) * seeds) for i, c in enumerate(dt_conds)}
         table.update(summarise(tw.measure(o, st), dt_rows, o))
         diverged[f"dt={dt:g}"] = {**sim.diverged}
-    ideal = ideal_plant(seeds, seconds, args.seed, IDEAL[3:4] if args.smoke else IDEAL)
-    table.update(ideal)
-    result = dict(figure=NAME, seeds=seeds, seconds=seconds, conditions=table, diverged=diverged)
-    tw.write(args.out, NAME, result, plot(table))
-    print(f"{'condition':>34s} {'SO(2)':>6s} {'|sym|':>7s} {'|anti|':>7s}  labels (median |(C12 + C21)/2|, |(C21 - C12)/2|)")
+    ideal = ideal_conditions(cfg)
+    table.update(ideal_plant(seeds, seconds, args.seed, ideal[3:4] if args.smoke else ideal, cfg))
+    claims = {f"{tw.ALIVE_CLAIM}: {k}": dict(c["alive"], claim=tw.ALIVE_CLAIM, verdict=tw.alive_verdict(c["alive"]))
+              for k, c in table.items()}
+    result = dict(figure=NAME, seeds=seeds, seconds=seconds, conditions=table, claims=claims, diverged=diverged)
+    tw.write(args.out, NAME, result, cfg, plot(table))
+    print(f"{'condition':>34s} {'SO(2)':>6s} {'|sym|':>7s} {'|anti|':>7s} {'alive':>6s}  labels "
+          f"(median |(C12 + C21)/2|, |(C21 - C12)/2|)")
     for k, c in table.items():
-        m = c["median"]
+        m, a = c["median"], c["alive"]
         print(f"{k:>34s} {c['so2']:>3d}/{c['seeds']:<2d} {m['abs_off_diagonal_symmetric']:7.3f} "
-              f"{m['abs_off_diagonal_antisymmetric']:7.3f}  {c['labels']}")
+              f"{m['abs_off_diagonal_antisymmetric']:7.3f} {a['holds']:>3d}/{a['of']:<2d}  {c['labels']}")
+    tw.print_liveness(table)
     return result
 
 

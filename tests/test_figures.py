@@ -20,21 +20,114 @@ TWOWHEELED_FIGURES = ["fig4_learning_rates", "fig5_controller_matrix", "fig6_lea
                       "wheel_size_sweep", "so2_sensitivity"]
 
 
+def _check_twowheeled(name, res, tmp_path, controller="ulr", protocol="paper"):
+    """The PNG and JSON are written under the controller's and protocol's name and say both;
+    every claim is counted over all seeds of its condition; every condition reports liveness."""
+    import json
+    import math
+
+    from taichi_so.figures import _twowheeled as tw
+
+    stem = f"{name}_{controller}" + ("" if protocol == "paper" else "_noisy")
+    assert (tmp_path / f"{stem}.png").exists()
+    saved = json.loads((tmp_path / f"{stem}.json").read_text())
+    assert saved["figure"] == name and saved["thresholds"] and saved["alive_thresholds"] == tw.ALIVE
+    assert saved["controller"] == controller and saved["protocol"]["name"] == protocol
+    noise_s = saved["setting"]["noise_seconds"]
+    assert noise_s == tw.NOISE_SECONDS if protocol == "paper" else math.isinf(noise_s)
+    assert saved["setting"]["noise"] == 0.1 and list(saved["readings"]) == list(tw.RULES[controller]["readings"])
+    rate = tw.RULES[controller]["rate"]
+    if controller != "dep":
+        assert saved["setting"]["eps"] == 0.001
+    else:
+        assert "eps" not in saved["setting"] and rate == "urate"
+    claims = res.get("claims", {})
+    for claim in claims.values():
+        assert claim["of"] >= 2 and 0 <= claim["holds"] <= claim["of"] and claim["verdict"]
+    assert any(k.startswith(tw.ALIVE_CLAIM) for k in claims)
+    conditions = res.get("conditions") or res.get("by_condition")
+    for c in conditions.values():
+        assert 0 <= c["alive"]["holds"] <= c["alive"]["of"] == c["seeds"]
+        assert {"C_motion", "h_motion", "C_drift", "so2_index", "rotation_angle"} <= set(c["median"])
+        if c["labels"]:     # a body (the ideal plant of so2_sensitivity has none)
+            assert {"sensor_std", "h_periodicity"} <= set(c["median"])
+    return saved
+
+
 @pytest.mark.parametrize("name", TWOWHEELED_FIGURES)
 def test_twowheeled_figure_smoke(name, tmp_path):
-    """Each script writes its PNG and JSON; every claim is counted over all seeds of its condition."""
-    import json
-
+    """Each script writes its PNG and JSON (default: ULR, paper protocol)."""
     from taichi_so import figures
 
     res = figures.load(name).main(["--smoke", "--out", str(tmp_path)])
-    assert (tmp_path / f"{name}.png").exists()
-    saved = json.loads((tmp_path / f"{name}.json").read_text())
-    assert saved["figure"] == name and saved["thresholds"] and saved["setting"]["eps"] == 0.001
-    for claim in res.get("claims", {}).values():
-        assert claim["of"] >= 2 and 0 <= claim["holds"] <= claim["of"] and claim["verdict"]
+    _check_twowheeled(name, res, tmp_path)
     if name == "fig6_learning_on_off":
         assert [p["state"] for p in res["phases"]] == ["on", "off", "on", "off", "on"]
+        for p in res["phases"]:
+            if p["state"] == "off":     # learning off: C is frozen
+                assert all(m["C_motion"] == 0.0 for m in p["median"].values())
+
+
+def test_paper_protocol_stops_the_noise():
+    """The paper protocol: noise for the first NOISE_SECONDS, then none; noisy: the whole run."""
+    from taichi_so.figures import _twowheeled as tw
+
+    paper, noisy = tw.Config("ulr", "paper"), tw.Config("ulr", "noisy")
+    assert paper.setting["noise_seconds"] == tw.NOISE_SECONDS == 5.0 and paper.suffix == "_ulr"
+    assert noisy.setting["noise_seconds"] == float("inf") and noisy.suffix == "_ulr_noisy"
+    assert tw.SETTING == paper.setting and tw.READINGS == {"measured": {"delta_x": 0}, "propagated": {"delta_x": 2}}
+    dep = tw.Config("dep", "paper")
+    assert dep.rate == "urate" and dep.rate_key(0.01) == "urate=0.01"
+
+
+def test_liveness_of_a_frozen_and_a_moving_C():
+    """liveness: C_motion over 10 s lags, C_drift, sensor_std, alive by ALIVE's thresholds."""
+    import numpy as np
+
+    from taichi_so.figures import _twowheeled as tw
+
+    t = np.concatenate([np.arange(1.0, 21.0), np.arange(20.2, 30.01, 0.2)])
+    T = len(t)
+    C = np.zeros((T, 2, 2, 2))
+    C[:, 1, 0, 1] = 0.01 * t            # env 1: C12 grows by 0.01 per s
+    x = np.zeros((T, 2, 2))
+    x[:, 0, 0] = np.sin(t)              # env 0: a varying sensor
+    out = dict(time=t, C=C, h=np.zeros((T, 2, 2)), x=x)
+    start = 20
+    live = tw.liveness(out, start)
+    assert live["C_motion"][0] == 0.0 and live["C_motion"][1] == pytest.approx(0.1, rel=1e-6)
+    assert live["C_drift"][1] == pytest.approx(0.01 * (t[-1] - t[start]))
+    assert live["sensor_std"][1] == 0.0 and live["sensor_std"][0] > 0.1
+    assert live["alive"].tolist() == [True, True]
+    out["x"][:] = 0.0
+    out["C"][:] = 0.0
+    assert tw.liveness(out, start)["alive"].tolist() == [False, False]
+
+
+def _has(controller):
+    import taichi_so as ts
+    return controller in ts.controller_names()
+
+
+# The extra runs use fig4's smoke shapes (16 + 2 envs) of the default test above: the noisy
+# protocol compiles nothing new; pimax and dep compile their own learning kernel once.
+@pytest.mark.parametrize("controller, protocol", [
+    ("ulr", "noisy"),
+    pytest.param("pimax", "paper", marks=pytest.mark.skipif(not _has("pimax"),
+                 reason="taichi_so.controllers has no 'pimax' controller yet")),
+    pytest.param("dep", "paper", marks=pytest.mark.skipif(not _has("dep"),
+                 reason="taichi_so.controllers has no 'dep' controller yet")),
+])
+def test_fig4_other_controller_or_protocol_smoke(controller, protocol, tmp_path):
+    from taichi_so import figures
+    from taichi_so.figures import _twowheeled as tw
+
+    res = figures.load("fig4_learning_rates").main(["--smoke", "--out", str(tmp_path), "--controller", controller,
+                                                    "--protocol", protocol])
+    _check_twowheeled("fig4_learning_rates", res, tmp_path, controller, protocol)
+    rate = tw.RULES[controller]["rate"]
+    readings = list(tw.RULES[controller]["readings"])
+    assert set(res["conditions"]) == {f"{r} {rate}={e:g}" for r in readings for e in (0.1, 0.03, 0.01, 0.001)} | {"so2 fixed"}
 
 
 def test_every_figure_has_a_smoke_test():
