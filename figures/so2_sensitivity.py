@@ -8,7 +8,10 @@ rate parameter (urate for DEP).
 Factors: the rule's reading parameter over its other values (the ULR: the perturbations the
 rule pairs, delta_x 1-3, docs/learning.md; PiMax: delta_x; DEP: chi_norm; first base only),
 beta, sensor noise strength and colour, s4avg, the model rate eps_A, c_init, eps (first base
-only) and the control period dt (a separate batch per dt, since dt is shared by a batch). A
+only), the rule's own open parameters (PiMax: the Σ rate eps_sigma and the whitening ridge
+sigma_ridge; DEP: timedist and synboost) and the control period dt = 0.02, 0.05 s, i.e.
+LPZRobots' controlinterval 2 and 5 at a 0.01 s physics step (a separate batch per dt, since dt
+is shared by a batch; the physics step stays 1 ms). A
 factor the rule does not have (DEP: beta) is left out with a note. Noise strength and colour
 act for the protocol's noise interval (paper: the first 5 s only; noisy: the whole run). A
 last batch runs the same rule on an ideal plant without any body, x' = y + noise in two
@@ -42,6 +45,11 @@ FACTORS = {
     "s4avg": [5.0, 15.0],
     "eps_A": [0.01, 0.5],
     "c_init": [0.0, 0.5, 1.2],
+    # the rule's own open parameters (left out for a rule without them)
+    "eps_sigma": [0.001, 0.1],          # PiMax: rate of the running covariance Σ
+    "sigma_ridge": [1e-8, 1e-12],       # PiMax: the ridge that ends the whitening's scale-freedom
+    "timedist": [2.0, 5.0],             # DEP: θ, the time distance of the product terms
+    "synboost": [1.4, 10.0],            # DEP: κ, the gain of the normalised C
 }
 FIRST_BASE_ONLY = (READING, "eps")
 DTS = [0.02, 0.05]
