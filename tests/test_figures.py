@@ -1,4 +1,5 @@
 """Figure scripts in smoke mode, so they cannot rot (the full runs are documented commands)."""
+import json
 import os
 
 import pytest
@@ -133,7 +134,7 @@ def test_fig4_other_controller_or_protocol_smoke(controller, protocol, tmp_path)
 def test_every_figure_has_a_smoke_test():
     from taichi_so import figures
 
-    tested = set(TWOWHEELED_FIGURES) | {"fig3_elastic_ground", "autistic_vehicle", "bodies"}
+    tested = set(TWOWHEELED_FIGURES) | {"fig3_elastic_ground", "autistic_vehicle", "bodies", "claims_table"}
     assert set(figures.names()) == tested
 
 
@@ -142,3 +143,25 @@ def test_bodies_gallery_smoke(tmp_path):
 
     written = bodies.main(["--smoke", "--out", str(tmp_path)])
     assert len(written) == 2 and all(os.path.exists(p) for p in written)
+
+
+def test_claims_table_aligns_the_rules(tmp_path):
+    from taichi_so.figures import claims_table
+
+    def write(rule, readings, rate, claims, conds):
+        d = dict(seeds=16, seconds=3600.0, readings={r: {} for r in readings}, rate_parameter=rate,
+                 claims={k: dict(holds=h, of=16) for k, h in claims.items()},
+                 conditions={k: dict(alive=dict(holds=a, of=16), median=dict(C_motion=1e-4, sensor_std=2e-3))
+                             for k, a in conds.items()})
+        (tmp_path / f"fig4_learning_rates_{rule}.json").write_text(json.dumps(d))
+
+    write("ulr", ["measured", "propagated"], "eps", {"A measured eps=0.1": 3, "A propagated eps=0.1": 9},
+          {"measured eps=0.1": 1})
+    write("dep", ["plain", "normalised"], "urate", {"A plain urate=0.1": 5}, {"plain urate=0.1": 16})
+    text = claims_table.main(["--dir", str(tmp_path)])
+    assert "| A R1 eps=0.1 | 3/16 | 5/16 |" in text
+    assert "| A R2 eps=0.1 | 9/16 |  |" in text
+    assert "| R1 eps=0.1 | 1/16 · C 1.0e-04 · x 2.0e-03 | 16/16 · C 1.0e-04 · x 2.0e-03 |" in text
+    assert "dep: R1 = plain" in text and (tmp_path / "claims_table.md").exists()
+    with pytest.raises(SystemExit, match="no figure JSON"):
+        claims_table.main(["--dir", str(tmp_path), "--protocol", "noisy"])

@@ -1,0 +1,105 @@
+"""The claims of the TWOWHEELED figures side by side for each learning rule: one markdown table
+per figure from the JSON the figure scripts wrote (holds / seeds per claim and rule), and one
+of how alive learning is per condition and rule.
+
+The figure scripts name a claim after the rule's readings and rate parameter ('A measured
+eps=0.1' for the ULR, 'A xi-based eps=0.1' for PiMax, 'A plain urate=0.1' for DEP). Here the
+first and second reading of each rule become R1 and R2 and the rate is written eps, so one row
+holds the same claim for every rule; the legend under each table says what R1 and R2 are.
+Nothing is run: it reads DIR/NAME_RULE[_noisy].json and writes DIR/claims_table[_noisy].md.
+
+    taichi-so figure claims_table [--dir figures/out] [--protocol paper|noisy]
+"""
+import argparse
+import json
+import os
+import re
+
+from taichi_so.figures import _twowheeled as tw
+
+FIGURES = ("fig4_learning_rates", "fig5_controller_matrix", "fig6_learning_on_off", "fig7_embodiment",
+           "wheel_size_sweep", "so2_sensitivity")
+
+
+def generic(key, readings, rate):
+    """The claim key with the rule's reading names as R1, R2 and its rate parameter as eps."""
+    for i, name in enumerate(readings):
+        key = re.sub(rf"(?<![\w-]){re.escape(name)}(?![\w-])", f"R{i + 1}", key)
+    return key.replace(f"{rate}=", "eps=")
+
+
+def load(directory, name, rule, protocol):
+    path = os.path.join(directory, f"{name}_{rule}{'' if protocol == 'paper' else '_noisy'}.json")
+    if not os.path.exists(path):
+        return None
+    with open(path) as fh:
+        return json.load(fh)
+
+
+def tables(directory, protocol="paper", smoke_ok=False):
+    """The markdown text for every figure that has at least one rule's JSON."""
+    parts = []
+    for name in FIGURES:
+        runs = {r: load(directory, name, r, protocol) for r in tw.CONTROLLERS}
+        runs = {r: d for r, d in runs.items() if d is not None}
+        if not runs:
+            continue
+        rules = list(runs)
+        rows, live = {}, {}
+        for r, d in runs.items():
+            readings, rate = list(d["readings"]), d["rate_parameter"]
+            for key, c in d["claims"].items():
+                if key.startswith(tw.ALIVE_CLAIM):
+                    continue
+                rows.setdefault(generic(key, readings, rate), {})[r] = f"{c['holds']}/{c['of']}"
+            for key, c in d.get("conditions", {}).items():
+                med = c.get("median", {})
+                cell = (f"{c['alive']['holds']}/{c['alive']['of']} · C {med.get('C_motion', float('nan')):.1e}"
+                        f" · x {med.get('sensor_std', float('nan')):.1e}") if "alive" in c else "-"
+                live.setdefault(generic(key, readings, rate), {})[r] = cell
+        first = next(iter(runs.values()))
+        parts.append(f"### {name} ({first['seeds']} seeds, {first['seconds']:g} s, {protocol} protocol)\n")
+        if rows:
+            parts.append(_table("claim", rules, rows))
+        if live:
+            parts.append("Learning alive in the last third (alive / seeds · median C motion per 10 s · median "
+                         "sensor std):\n")
+            parts.append(_table("condition", rules, live))
+        legend = "; ".join(f"{r}: R1 = {list(d['readings'])[0]}, R2 = {list(d['readings'])[1]}, eps = "
+                           f"{d['rate_parameter']}" for r, d in runs.items())
+        parts.append(f"Legend: {legend}.\n")
+        if not smoke_ok and any(d["seeds"] < 16 for d in runs.values() if name != "so2_sensitivity"):
+            parts.append("(fewer than 16 seeds: a smoke or partial run)\n")
+    return "\n".join(parts)
+
+
+def _table(head, rules, rows):
+    lines = [f"| {head} | " + " | ".join(rules) + " |", "|---|" + "---|" * len(rules)]
+    for key, cells in rows.items():
+        lines.append(f"| {key} | " + " | ".join(cells.get(r, "") for r in rules) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--dir", default=os.path.join("figures", "out"), help="where the figure JSON files are")
+    ap.add_argument("--protocol", choices=tw.PROTOCOLS, default="paper")
+    ap.add_argument("--out", default=None, help="output folder (default: --dir)")
+    ap.add_argument("--smoke", action="store_true", help="accepted for the figure tests (reads what is there)")
+    args = ap.parse_args(argv)
+    text = tables(args.dir, args.protocol, smoke_ok=args.smoke)
+    if not text:
+        raise SystemExit(f"taichi-so figure claims_table: no figure JSON in '{args.dir}' for the {args.protocol} "
+                         f"protocol; run the figure scripts first")
+    out_dir = args.out or args.dir
+    os.makedirs(out_dir, exist_ok=True)
+    path = os.path.join(out_dir, "claims_table" + ("" if args.protocol == "paper" else "_noisy") + ".md")
+    with open(path + ".tmp", "w") as fh:
+        fh.write(text)
+    os.replace(path + ".tmp", path)
+    print(text)
+    return text
+
+
+if __name__ == "__main__":
+    main()
