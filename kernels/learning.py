@@ -448,10 +448,12 @@ class LearningKernel:
     @ti.func
     def update_pimax(self, e, w):
         """PiMax: C += clip(w ΔC, clip_C), h += clip(w Δh, clip_h), then C += clip(damping
-        (c_native I − C)^∘3, 0.05); model: A += clip(ε_A ξ aᵀ) and clip(d_A (a_native I − A)^∘3),
+        (c_native I − C)^∘3, 0.05) if eps > 0; model: A += clip(ε_A ξ aᵀ) and clip(d_A (a_native I − A)^∘3),
         S += clip(ε_A ξ x1ᵀ − 10 d_A S) if learn_S, b += clip(ε_A ξ − d_A b) (clip = clip_model)."""
         n, m = ti.static(self.ns, self.nm)
         damping, cn = self.p_damping[e], self.p_c_native[e]
+        if self.p_eps[e] <= 0.0:       # LPZRobots damps C only while C learns
+            damping = 0.0
         cC, ch = self.p_clip_C[e], self.p_clip_h[e]
         for i in range(m):
             for j in range(n):

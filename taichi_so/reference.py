@@ -380,7 +380,7 @@ class ReferenceController:
             s["rbar"] = s["rbar"] + (r - s["rbar"]) / p["reward_tau"]
             C = C + clip(w * q["dC"], p["clip_C"])
             s["h"] = h + clip(w * q["dh"], p["clip_h"])
-            if p["damping"] > 0:
+            if p["damping"] > 0 and p["eps"] > 0:     # LPZRobots damps C only while C learns
                 C = C + clip(damping_increment(C, p["damping"], p["c_native"]), 0.05)
             s["C"], s["Sigma"] = C, q["Sigma"]
             if p["learn_model"] != 0:

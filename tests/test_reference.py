@@ -407,3 +407,12 @@ def test_dep_two_calls_by_hand():
         Y = np.vstack([y, Y[:-1]])
     norms = np.sqrt((out["C"][2, 0] ** 2).sum(axis=1))
     assert norms == pytest.approx([1.5, 1.5], abs=1e-9), norms   # rows of C A: norm 0.3 κ (less the 1e-12 regulariser)
+
+
+def test_pimax_damps_C_only_while_C_learns():
+    x = _sensors(40, 1, 2, seed=13)
+    frozen = reference_replay("pimax", x, {"eps": 0.0, "warmup": 2, "damping": 1e-3})
+    assert np.array_equal(frozen["C"][-1, 0], np.eye(2))               # eps = 0: C stays c_init·I
+    assert not np.array_equal(frozen["A"][-1, 0], frozen["A"][0, 0])   # while the model learns
+    moving = reference_replay("pimax", x, {"eps": 1e-9, "warmup": 2, "damping": 1e-3})
+    assert moving["C"][-1, 0, 0, 0] > 1.0                               # damped towards 1.2·I
