@@ -316,6 +316,17 @@ def liveness(out, start):
     return res
 
 
+def liveness_parts(res):
+    """The two halves of the alive test per env: C still moves (C_motion above ALIVE) and the
+    sensors still vary (sensor_std or sensor_std_tail above ALIVE). A loop that chatters with a
+    frozen C is alive by the second only."""
+    E = len(res["alive"])
+    cm = np.asarray(res.get("C_motion", np.zeros(E)), dtype=float)
+    xs = np.maximum(np.asarray(res.get("sensor_std", np.zeros(E)), dtype=float),
+                    np.asarray(res.get("sensor_std_tail", np.zeros(E)), dtype=float))
+    return np.nan_to_num(cm) > ALIVE["C_motion"], xs > ALIVE["sensor_std"]
+
+
 def measure(out, start):
     """Per-env numbers and labels of the window out[start:] (see metrics.classify), C's
     structure (controller_structure, for 2 x 2 C), the periodicity of h and of the sensors,
@@ -372,6 +383,7 @@ def condition_summary(res, envs, seeds=None):
         med.update(structure_medians(res, idx))
     out["median"] = med
     out["alive"] = count(res["alive"], idx)
+    out["C_moving"], out["sensors_varying"] = (count(v, idx) for v in liveness_parts(res))
     if "C_mean" in res:
         out["C_mean_env0"] = np.round(res["C_mean"][idx[0]], 4).tolist()
     if "h_mean" in res:

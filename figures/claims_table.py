@@ -53,17 +53,14 @@ def tables(directory, protocol="paper", smoke_ok=False):
                     continue
                 rows.setdefault(generic(key, readings, rate), {})[r] = f"{c['holds']}/{c['of']}"
             for key, c in d.get("conditions", {}).items():
-                med = c.get("median", {})
-                cell = (f"{c['alive']['holds']}/{c['alive']['of']} · C {med.get('C_motion', float('nan')):.1e}"
-                        f" · x {med.get('sensor_std', float('nan')):.1e}") if "alive" in c else "-"
-                live.setdefault(generic(key, readings, rate), {})[r] = cell
+                live.setdefault(generic(key, readings, rate), {})[r] = alive_cell(c, d, key)
         first = next(iter(runs.values()))
         parts.append(f"### {name} ({first['seeds']} seeds, {first['seconds']:g} s, {protocol} protocol)\n")
         if rows:
             parts.append(_table("claim", rules, rows))
         if live:
-            parts.append("Learning alive in the last third (alive / seeds · median C motion per 10 s · median "
-                         "sensor std):\n")
+            parts.append("Learning alive in the last third: alive / seeds (of them: C still moving, sensors "
+                         "still varying) · median C motion per 10 s · median sensor std (window; full-rate tail):\n")
             parts.append(_table("condition", rules, live))
         legend = "; ".join(f"{r}: R1 = {list(d['readings'])[0]}, R2 = {list(d['readings'])[1]}, eps = "
                            f"{d['rate_parameter']}" for r, d in runs.items())
@@ -71,6 +68,24 @@ def tables(directory, protocol="paper", smoke_ok=False):
         if not smoke_ok and any(d["seeds"] < 16 for d in runs.values() if name != "so2_sensitivity"):
             parts.append("(fewer than 16 seeds: a smoke or partial run)\n")
     return "\n".join(parts)
+
+
+def alive_cell(c, d, key):
+    """'a/16 (C b, x c) · C 1e-4 · x 2e-3 (tail 1e-2)' for one condition."""
+    if "alive" not in c:
+        return "-"
+    med = c.get("median", {})
+    parts = c.get("C_moving"), c.get("sensors_varying")
+    envs = d.get("per_env", {}).get(key) if isinstance(d.get("per_env"), dict) else None
+    if parts[0] is None and envs:          # older JSON: count the halves from the per-env numbers
+        thr = d.get("alive_thresholds", tw.ALIVE)
+        cm = sum(1 for e in envs if e.get("C_motion", 0) > thr["C_motion"])
+        xs = sum(1 for e in envs if max(e.get("sensor_std", 0), e.get("sensor_std_tail", 0)) > thr["sensor_std"])
+        parts = dict(holds=cm), dict(holds=xs)
+    split = f" (C {parts[0]['holds']}, x {parts[1]['holds']})" if parts[0] is not None else ""
+    tail = f" (tail {med['sensor_std_tail']:.1e})" if "sensor_std_tail" in med else ""
+    return (f"{c['alive']['holds']}/{c['alive']['of']}{split} · C {med.get('C_motion', float('nan')):.1e}"
+            f" · x {med.get('sensor_std', float('nan')):.1e}{tail}")
 
 
 def _table(head, rules, rows):

@@ -161,7 +161,7 @@ def test_claims_table_aligns_the_rules(tmp_path):
     text = claims_table.main(["--dir", str(tmp_path)])
     assert "| A R1 eps=0.1 | 3/16 | 5/16 |" in text
     assert "| A R2 eps=0.1 | 9/16 |  |" in text
-    assert "| R1 eps=0.1 | 1/16 · C 1.0e-04 · x 2.0e-03 | 16/16 · C 1.0e-04 · x 2.0e-03 |" in text
+    assert "| R1 eps=0.1 | 1/16 · C 1.0e-04 · x 2.0e-03 | 16/16 · C 1.0e-04 · x 2.0e-03 |" in text, text
     assert "dep: R1 = plain" in text and (tmp_path / "claims_table.md").exists()
     with pytest.raises(SystemExit, match="no figure JSON"):
         claims_table.main(["--dir", str(tmp_path), "--protocol", "noisy"])
