@@ -13,12 +13,23 @@ front of and behind the axle (tip to axle : axle to tip = 1.5 : 1.75), i.e. the 
 0.5*(1 - rho)/(1 + rho) = 3.8 cm ahead of the trunk centre for rho = 1.5/1.75; set it with
 fore_aft_ratio (or directly with wheel_offset). Ground hardness and elasticity are the run
 parameters ground_hardness and ground_elasticity (LPZRobots' substance formulas).
+
+Step size: physics steps of 1/6400 s (RUN_DEFAULTS substeps=64 at dt = 0.01). The ground's
+friction is explicit, F = -v_t / slip (regularised Coulomb, slip >= slip_min = 1e-3), and
+symplectic Euler on m v' = -v / slip is stable only for h < 2 m slip. Here m is the wheel's
+effective mass at its contact point when its motor torque is capped (so the motor's implicit
+damping is off): 1/m = 1/m_total + r^2/I_wheel, with I_wheel = 0.4 m_wheel r^2 — 0.079 kg for
+the default wheel. So h < 2 * 0.079 * 1e-3 = 0.16 ms. At 1 ms (10 substeps) a slow command
+(|u| < ~0.1) ends on a spurious state: the wheel chatters against the ground within each
+control step and settles at about 1.15 rad/s of the *wrong* sign while the robot stands still
+(tests/test_physics.py). With dt changed, keep dt / substeps below 0.16 ms.
 """
 from taichi_so.builder import Material, capsule_inertia, sphere_inertia
 from taichi_so.params import Param
 
 NAME = "twowheeled"
 DOC = __doc__
+RUN_DEFAULTS = {"substeps": 64}   # physics step 0.156 ms: inside the explicit friction's stability limit (above)
 
 PARAMS = {
     "wheel_size": Param(1.0, 0.5, 3.0, "wheel radius = 0.25*wheel_size [m]"),

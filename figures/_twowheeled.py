@@ -35,7 +35,9 @@ rule's own defaults (LPZRobots' where they come from there) where it does not:
   c_init       1.0 ("C = c I with c close to 1", footnote 6; ulr and pimax); Fig. 7 uses its
                caption's 1.2 (all rules)
   timing       dt = 0.01 s control period (LPZRobots simstepsize 0.01, controlinterval 1),
-               10 physics substeps
+               64 physics substeps (0.156 ms: the explicit ground friction needs < 0.16 ms; at
+               the 10 substeps used before, a slow wheel command ended on a spurious state,
+               bodies/twowheeled.py "Step size")
 A parameter a condition sets that the chosen rule does not have is dropped with a printed note.
 Each condition runs SEEDS envs that differ only in their noise seed; env s of every
 condition uses the same seed, so conditions start from the same noise ("the same start").
@@ -57,7 +59,8 @@ CONTROLLERS = ("ulr", "pimax", "dep")
 PROTOCOLS = ("paper", "noisy")
 NOISE = 0.1               # sensor noise strength (LPZRobots' default), white uniform
 NOISE_SECONDS = 5.0       # the paper protocol: noise only during the first 5 s of simulated time
-RUN_SETTING = dict(dt=0.01, substeps=10)
+PHYSICS_STEP = 0.01 / 64   # s: TWOWHEELED's physics step (bodies/twowheeled.py "Step size": < 0.16 ms)
+RUN_SETTING = dict(dt=0.01, substeps=64)
 RULES = {
     "ulr": dict(rate="eps", setting=dict(eps=0.001, c_init=1.0, beta=1.5, eps_A=0.1, delta_x=0),
                 readings={"measured": dict(delta_x=0), "propagated": dict(delta_x=2)}),

@@ -11,7 +11,7 @@ beta, sensor noise strength and colour, s4avg, the model rate eps_A, c_init, eps
 only), the rule's own open parameters (PiMax: the Σ rate eps_sigma and the whitening ridge
 sigma_ridge; DEP: timedist and synboost) and the control period dt = 0.02, 0.05 s, i.e.
 LPZRobots' controlinterval 2 and 5 at a 0.01 s physics step (a separate batch per dt, since dt
-is shared by a batch; the physics step stays 1 ms). A
+is shared by a batch; the physics step stays tw.PHYSICS_STEP). A
 factor the rule does not have (DEP: beta) is left out with a note. Noise strength and colour
 act for the protocol's noise interval (paper: the first 5 s only; noisy: the whole run). A
 last batch runs the same rule on an ideal plant without any body, x' = y + noise in two
@@ -160,7 +160,7 @@ def main(argv=None):
     table = summarise(tw.measure(out, start), rows, out)
     diverged = {"main": {**sim.diverged}}
     for dt in DTS[:1] if args.smoke else DTS:
-        dt_conds = [dict(over, dt=dt, substeps=int(round(dt / 0.001)), key=f"{base}: dt={dt:g}")
+        dt_conds = [dict(over, dt=dt, substeps=int(round(dt / tw.PHYSICS_STEP)), key=f"{base}: dt={dt:g}")
                     for base, over in bases(cfg).items()]
         sim = tw.batch(dt_conds, seeds, cfg, seed=args.seed)
         o, st = tw.run(sim, seconds)
