@@ -315,7 +315,8 @@ def test_new_rules_are_bitwise_mirror_equivariant(rule, n, m, sign):
 
 @pytest.mark.parametrize("rule", ["pimax", "dep"])
 def test_new_rules_in_the_simulation_set_params_and_symmetry(rule, tmp_path):
-    sim = ts.Simulation("twowheeled", envs=1, controller=rule, params={"h_init": 0.2})
+    p = {"h_init": 0.2, **({"eps": 0.01} if rule == "pimax" else {})}   # PiMax's default 0.001 is slow
+    sim = ts.Simulation("twowheeled", envs=1, controller=rule, params=p)
     s = sim.snapshot()
     s["base_vel"][0] = [0.0, 0.7, 0.0, 1.2, 0.0, -0.1]
     s["qd"][0, 1:3] = 3.0
