@@ -52,7 +52,7 @@ def tables(directory, protocol="paper", smoke_ok=False):
                 if key.startswith(tw.ALIVE_CLAIM):
                     continue
                 rows.setdefault(generic(key, readings, rate), {})[r] = f"{c['holds']}/{c['of']}"
-            for key, c in d.get("conditions", {}).items():
+            for key, c in (d.get("conditions") or d.get("by_condition") or {}).items():
                 live.setdefault(generic(key, readings, rate), {})[r] = alive_cell(c, d, key)
         first = next(iter(runs.values()))
         parts.append(f"### {name} ({first['seeds']} seeds, {first['seconds']:g} s, {protocol} protocol)\n")
