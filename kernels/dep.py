@@ -15,8 +15,7 @@ mirrored input gives a bitwise mirrored output.
 """
 import taichi as ti
 
-from . import spatial as sp
-from .learning import clip, reward_weight
+from .learning import TreeSums, clip, record_C_h_A, reward_weight
 
 HISTORY = 12
 KERNEL_PARAMS = ("urate", "synboost", "indnorm", "reg_exp", "timedist", "eps_h", "chi_norm", "eps_A", "learn_model",
@@ -25,7 +24,7 @@ H_CLIP, H_DECAY, ROW_GAIN, C_MAX, CHI_EPS = 0.05, 0.001, 0.3, 5.0, 0.001   # LPZ
 
 
 @ti.data_oriented
-class DEPKernel:
+class DEPKernel(TreeSums):
     def __init__(self, ns, nm):
         self.ns, self.nm = int(ns), int(nm)
         self.rule = "dep"
@@ -54,16 +53,6 @@ class DEPKernel:
         self.norm = f.per_env(F, m)
         self.bm = f.per_env(F, m)
         self.CA = f.per_env(F, m, m)
-
-    @ti.func
-    def tree_n(self, e):
-        sp.tree_sum(self.bn, e, 0, self.ns)
-        return self.bn[e, 0]
-
-    @ti.func
-    def tree_m(self, e):
-        sp.tree_sum(self.bm, e, 0, self.nm)
-        return self.bm[e, 0]
 
     @ti.func
     def x_at(self, e, i, j):
@@ -187,11 +176,4 @@ class DEPKernel:
 
     @ti.func
     def record(self, e, rec: ti.template(), slot, offset):
-        n, m = ti.static(self.ns, self.nm)
-        for i in range(m):
-            for j in range(n):
-                rec[e, slot, offset + i * n + j] = self.C[e, i, j]
-            rec[e, slot, offset + m * n + i] = self.h[e, i]
-        for j in range(n):
-            for i in range(m):
-                rec[e, slot, offset + m * n + m + j * m + i] = self.A[e, j, i]
+        record_C_h_A(self.C, self.h, self.A, self.ns, self.nm, e, rec, slot, offset)

@@ -104,6 +104,28 @@ def pair_solve(e, size: ti.template(), K: ti.template(), rhs: ti.template(), tmp
 
 
 @ti.func
+def record_C_h_A(C: ti.template(), h: ti.template(), A: ti.template(), n: ti.template(), m: ti.template(), e,
+                 rec: ti.template(), slot, offset):
+    """A record row's controller channels: C (m×n, row-major), h (m), A (n×m, row-major)."""
+    for i in range(m):
+        for j in range(n):
+            rec[e, slot, offset + i * n + j] = C[e, i, j]
+        rec[e, slot, offset + m * n + i] = h[e, i]
+    for j in range(n):
+        for i in range(m):
+            rec[e, slot, offset + m * n + m + j * m + i] = A[e, j, i]
+
+
+@ti.func
+def cube_toward(v, target, diagonal):
+    """(t − v)³ with t = target on the diagonal and 0 off it: the cubic damping term."""
+    u = -v
+    if diagonal:
+        u = target - v
+    return u * u * u
+
+
+@ti.func
 def clip(d, r):
     """clip_r: d clipped to [-r, r]; r <= 0 means no clipping."""
     out = d
@@ -125,8 +147,23 @@ def reward_weight(r, rbar, kappa):
     return w
 
 
+class TreeSums:
+    """Sums over the sensor (bn) and motor (bm) channels of an env's scratch row through the
+    pairwise tree (spatial.tree_sum), for the learning kernels."""
+
+    @ti.func
+    def tree_n(self, e):
+        sp.tree_sum(self.bn, e, 0, self.ns)
+        return self.bn[e, 0]
+
+    @ti.func
+    def tree_m(self, e):
+        sp.tree_sum(self.bm, e, 0, self.nm)
+        return self.bm[e, 0]
+
+
 @ti.data_oriented
-class LearningKernel:
+class LearningKernel(TreeSums):
     def __init__(self, ns, nm, rule):
         if rule not in RULES:
             raise ValueError(f"LearningKernel: unknown rule '{rule}'; allowed: {', '.join(RULES)}")
@@ -195,16 +232,6 @@ class LearningKernel:
             self.TC = f.per_env(F, m, n)   # T C
 
     # -- helpers -----------------------------------------------------------------------------
-    @ti.func
-    def tree_n(self, e):
-        sp.tree_sum(self.bn, e, 0, self.ns)
-        return self.bn[e, 0]
-
-    @ti.func
-    def tree_m(self, e):
-        sp.tree_sum(self.bm, e, 0, self.nm)
-        return self.bm[e, 0]
-
     @ti.func
     def pair_transform_rhs(self, e, src: ti.template()):
         """rhs = T src (motor space)."""
@@ -428,10 +455,7 @@ class LearningKernel:
             for j in range(n):
                 d = self.dC[e, i, j]
                 if damping > 0.0:
-                    u = -self.C[e, i, j]
-                    if i == j:
-                        u = cn - self.C[e, i, j]
-                    d = d + damping * (u * u * u)
+                    d = d + damping * cube_toward(self.C[e, i, j], cn, i == j)
                 self.C[e, i, j] = self.C[e, i, j] + clip(w * d, cC)
             self.h[e, i] = self.h[e, i] + clip(w * self.dh[e, i], ch)
         # model, Eq. 7
@@ -459,10 +483,7 @@ class LearningKernel:
             for j in range(n):
                 c = self.C[e, i, j] + clip(w * self.dC[e, i, j], cC)
                 if damping > 0.0:
-                    u = -c
-                    if i == j:
-                        u = cn - c
-                    c = c + clip(damping * (u * u * u), PIMAX_DAMPING_CLIP)
+                    c = c + clip(damping * cube_toward(c, cn, i == j), PIMAX_DAMPING_CLIP)
                 self.C[e, i, j] = c
             self.h[e, i] = self.h[e, i] + clip(w * self.dh[e, i], ch)
         if self.p_learn_model[e] != 0.0:
@@ -473,10 +494,7 @@ class LearningKernel:
                 for i in range(m):
                     a = self.A[e, j, i] + clip(eA * (xij * self.a[e, i]), cm)
                     if dA > 0.0:
-                        u = -a
-                        if i == j:
-                            u = an - a
-                        a = a + clip(dA * (u * u * u), cm)
+                        a = a + clip(dA * cube_toward(a, an, i == j), cm)
                     self.A[e, j, i] = a
                 if learn_S:
                     for k in range(n):
@@ -529,11 +547,4 @@ class LearningKernel:
 
     @ti.func
     def record(self, e, rec: ti.template(), slot, offset):
-        n, m = ti.static(self.ns, self.nm)
-        for i in range(m):
-            for j in range(n):
-                rec[e, slot, offset + i * n + j] = self.C[e, i, j]
-            rec[e, slot, offset + m * n + i] = self.h[e, i]
-        for j in range(n):
-            for i in range(m):
-                rec[e, slot, offset + m * n + m + j * m + i] = self.A[e, j, i]
+        record_C_h_A(self.C, self.h, self.A, self.ns, self.nm, e, rec, slot, offset)

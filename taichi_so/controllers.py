@@ -282,6 +282,12 @@ DEP_INIT_PARAMS = ("c_init", "h_init", "a_init")
 DEP_STATE = ("C", "C_upd", "h", "A", "xbar", "X", "Y", "rbar", "calls")
 
 
+def upload_params(k, names, p):
+    """The per-env parameter fields k.p_<name> from p (name -> (E,) arrays)."""
+    for name in names:
+        getattr(k, "p_" + name).from_numpy(np.ascontiguousarray(p[name], dtype=np.float64))
+
+
 def rect_identity(rows, cols):
     I = np.zeros((rows, cols))
     for i in range(min(rows, cols)):
@@ -373,8 +379,7 @@ class Learning(Controller):
 
     def set_params(self, k, p):
         from .kernels.learning import kernel_params
-        for name in kernel_params(self.rule):
-            getattr(k, "p_" + name).from_numpy(np.ascontiguousarray(p[name], dtype=np.float64))
+        upload_params(k, kernel_params(self.rule), p)
 
     def state(self, k):
         return {name: getattr(k, name) for name in self.STATE}
@@ -473,11 +478,9 @@ class DEP(Controller):
 
     def set_params(self, k, p):
         from .kernels.dep import KERNEL_PARAMS
-        for name in KERNEL_PARAMS:
-            getattr(k, "p_" + name).from_numpy(np.ascontiguousarray(p[name], dtype=np.float64))
+        upload_params(k, KERNEL_PARAMS, p)
 
-    def state(self, k):
-        return {name: getattr(k, name) for name in self.STATE}
+    state = Learning.state
 
     def mirror_state(self, snap, mm):
         out = dict(snap)
