@@ -207,6 +207,7 @@ class LearningKernel(TreeSums):
         self.gp = f.per_env(F, m)     # g′
         self.dy = f.per_env(F, m)
         self.dz = f.per_env(F, m)
+        self.cdx = f.per_env(F, m)    # C δx (propagated modes)
         self.gam = f.per_env(F, m)    # γ
         self.dh = f.per_env(F, m)     # Δh
         self.eta = f.per_env(F, m)
@@ -263,7 +264,8 @@ class LearningKernel(TreeSums):
         for i in range(m):
             for j in range(n):
                 self.bn[e, j] = self.C[e, i, j] * self.dx[e, j]
-            self.dz[e, i] = self.gp[e, i] * self.tree_n(e)          # G′ C δx (scratch)
+            self.cdx[e, i] = self.tree_n(e)                          # C δx, reused as δz
+            self.dz[e, i] = self.gp[e, i] * self.cdx[e, i]          # G′ C δx (scratch)
         cd = self.p_clip_dx[e]
         for j in range(n):
             for i in range(m):
@@ -297,13 +299,17 @@ class LearningKernel(TreeSums):
         ΔC = ε_i (δy δxᵀ − (γ⊙y1) x1ᵀ), Δh = −ε_i γ⊙y1 with ε_i = ε (metric 0) or ε / g′_i² (1)."""
         n, m = ti.static(self.ns, self.nm)
         eps, beta = self.p_eps[e], self.p_beta[e]
+        propagated = self.p_delta_x[e] >= 2.0        # propagate() has left C δx in cdx
         for i in range(m):
             for j in range(n):
                 self.bn[e, j] = self.A[e, j, i] * dplus[e, j]
             self.dy[e, i] = self.gp[e, i] * self.tree_n(e)          # δy = g′ ⊙ Aᵀδx₊
-            for j in range(n):
-                self.bn[e, j] = self.C[e, i, j] * self.dx[e, j]
-            self.dz[e, i] = self.tree_n(e)                          # δz = C δx
+            if propagated:
+                self.dz[e, i] = self.cdx[e, i]                      # δz = C δx, from propagate
+            else:
+                for j in range(n):
+                    self.bn[e, j] = self.C[e, i, j] * self.dx[e, j]
+                self.dz[e, i] = self.tree_n(e)                      # δz = C δx
             self.gam[e, i] = 2.0 * beta * self.dy[e, i] * self.dz[e, i]
             gy = self.gam[e, i] * self.y1[e, i]
             em = eps
@@ -323,9 +329,11 @@ class LearningKernel(TreeSums):
         """PiMax: Σ ← Σ + ε_Σ (δx₊ δx₊ᵀ − Σ), then u = (Σ + ridge I)⁻¹ δx₊ in the sensor pair basis."""
         n = ti.static(self.ns)
         es = self.p_eps_sigma[e]
-        for i in range(n):
-            for j in range(n):
-                self.Sigma[e, i, j] = self.Sigma[e, i, j] + es * (self.dxp[e, i] * self.dxp[e, j] - self.Sigma[e, i, j])
+        for i in range(n):                       # Σ stays exactly symmetric: update one triangle
+            for j in range(i + 1):
+                s = self.Sigma[e, i, j] + es * (self.dxp[e, i] * self.dxp[e, j] - self.Sigma[e, i, j])
+                self.Sigma[e, i, j] = s
+                self.Sigma[e, j, i] = s
         for j in range(n):                       # TS = Σ Tᵀ (columns)
             for b in range(n):
                 q = self.s_partner[b]
