@@ -55,7 +55,9 @@ def tables(directory, protocol="paper", smoke_ok=False):
             for key, c in (d.get("conditions") or d.get("by_condition") or {}).items():
                 live.setdefault(generic(key, readings, rate), {})[r] = alive_cell(c, d, key)
         first = next(iter(runs.values()))
-        parts.append(f"### {name} ({first['seeds']} seeds, {first['seconds']:g} s, {protocol} protocol)\n")
+        secs = first.get("seconds", first.get("learn_seconds"))
+        secs = f", {secs:g} s" if isinstance(secs, (int, float)) else ""
+        parts.append(f"### {name} ({first['seeds']} seeds{secs}, {protocol} protocol)\n")
         if rows:
             parts.append(_table("claim", rules, rows))
         if live:
@@ -65,7 +67,7 @@ def tables(directory, protocol="paper", smoke_ok=False):
         legend = "; ".join(f"{r}: R1 = {list(d['readings'])[0]}, R2 = {list(d['readings'])[1]}, eps = "
                            f"{d['rate_parameter']}" for r, d in runs.items())
         parts.append(f"Legend: {legend}.\n")
-        if not smoke_ok and any(d["seeds"] < 16 for d in runs.values() if name != "so2_sensitivity"):
+        if not smoke_ok and any(d.get("seeds", 16) < 16 for d in runs.values() if name != "so2_sensitivity"):
             parts.append("(fewer than 16 seeds: a smoke or partial run)\n")
     return "\n".join(parts)
 
