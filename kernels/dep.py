@@ -146,12 +146,7 @@ class DEPKernel(TreeSums):
     def act(self, e, step, t, io: ti.template()):
         n, m = ti.static(self.ns, self.nm)
         k = self.calls[e]
-        s4 = self.p_s4avg[e]
-        for j in range(n):
-            x = io.x[e, j]
-            if s4 > 1.0:
-                x = self.xbar[e, j] + (io.x[e, j] - self.xbar[e, j]) / s4
-            self.xn[e, j] = x
+        self.smooth(e, io)
         learn = self.p_learning[e] != 0.0 and ti.cast(k, ti.f64) >= self.p_warmup[e]
         if learn:
             self.learn_controller(e, io.reward[e])

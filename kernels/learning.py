@@ -148,8 +148,8 @@ def reward_weight(r, rbar, kappa):
 
 
 class TreeSums:
-    """Sums over the sensor (bn) and motor (bm) channels of an env's scratch row through the
-    pairwise tree (spatial.tree_sum), for the learning kernels."""
+    """What the learning kernels share: sums over the sensor (bn) and motor (bm) channels of an
+    env's scratch row through the pairwise tree (spatial.tree_sum), and the sensor smoothing."""
 
     @ti.func
     def tree_n(self, e):
@@ -160,6 +160,16 @@ class TreeSums:
     def tree_m(self, e):
         sp.tree_sum(self.bm, e, 0, self.nm)
         return self.bm[e, 0]
+
+    @ti.func
+    def smooth(self, e, io: ti.template()):
+        """xn = x̄_k: x̄_{k−1} + (x_k − x̄_{k−1}) / s4avg, or x_k for s4avg ≤ 1."""
+        s4 = self.p_s4avg[e]
+        for j in range(self.ns):
+            x = io.x[e, j]
+            if s4 > 1.0:
+                x = self.xbar[e, j] + (io.x[e, j] - self.xbar[e, j]) / s4
+            self.xn[e, j] = x
 
 
 @ti.data_oriented
@@ -523,13 +533,7 @@ class LearningKernel(TreeSums):
     def act(self, e, step, t, io: ti.template()):
         n, m = ti.static(self.ns, self.nm)
         k = self.calls[e]
-        # 1. smooth
-        s4 = self.p_s4avg[e]
-        for j in range(n):
-            x = io.x[e, j]
-            if s4 > 1.0:
-                x = self.xbar[e, j] + (io.x[e, j] - self.xbar[e, j]) / s4
-            self.xn[e, j] = x
+        self.smooth(e, io)                      # 1. smooth
         # 2. learn and 3. act (PiMax with act_first: act with the C before this call's update)
         act_first = False
         if ti.static(self.pimax):
