@@ -4,6 +4,7 @@ pendulum         point mass on a massless rod, fixed pivot (small-angle period 2
 double_pendulum  two rods with distributed mass, passive (energy conservation)
 top              free asymmetric rigid body without gravity (angular momentum conservation)
 sphere           a ball resting on the elastic ground (static sinking m g / k)
+box              a flat box on its 8 corner contacts (sliding to rest: the Coulomb stopping distance)
 servo            one rod driven by a velocity motor, a PD servo or a velocity-controlled servo
 tree             a random tree of n segments with mixed joints and a floating base (ABA check)
 tree21           21 segments, 18 servos, 2 spring whiskers, 10 ground contacts (benchmarks)
@@ -44,6 +45,14 @@ def _sphere(p, b):
     b.base("ball", mass=p["mass"], inertia=sphere_inertia(p["mass"], r), pos=(0.0, 0.0, r + p["height"]))
     b.sphere_contact("ball", (0, 0, 0), r, Material(p["roughness"], 0.01, p["hardness"], p["elasticity"]))
     b.rope("ball", (0, 0, 0), (0, 0, 2.0), k=p["rope_k"])
+    b.mirror("y")
+    b.mirror("x")
+
+
+def _box(p, b):
+    sx, sy, sz = p["length"], p["width"], p["height"]
+    b.base("box", mass=p["mass"], inertia=box_inertia(p["mass"], sx, sy, sz), pos=(0.0, 0.0, sz / 2 + p["gap"]))
+    b.box_contact("box", (sx, sy, sz), Material(p["roughness"], p["slip"], p["hardness"], 0.5))
     b.mirror("y")
     b.mirror("x")
 
@@ -152,6 +161,12 @@ BODIES = {
                                "roughness": Param(0.8, 0.0, 100.0, "sphere roughness"),
                                "rope_k": Param(0.0, 0.0, 1e12, "stiffness of a zero-length rope from (0, 0, 2) [N/m]")},
                    _sphere, "ball on the ground"),
+    "box": _Body("box", {"mass": Param(1.0, 1e-3, 1e3, "mass [kg]"), "length": Param(0.4, 1e-3, 10.0, "x size [m]"),
+                         "width": Param(0.4, 1e-3, 10.0, "y size [m]"), "height": Param(0.1, 1e-3, 10.0, "z size [m]"),
+                         "gap": Param(0.0, -0.01, 10.0, "initial gap under the box [m]"),
+                         "roughness": Param(0.8, 0.0, 100.0, "box roughness"),
+                         "slip": Param(0.0, 0.0, 10.0, "box slip [m/(s N)]"),
+                         "hardness": Param(40.0, 0.1, 1e6, "box hardness")}, _box, "box on the ground"),
     "servo": _Body("servo", {"kind": Param(0, 0, 2, "0 velocity motor, 1 PD servo, 2 velocity-controlled servo",
                                            integer=True, shared=True),
                              "cap": Param(2.0, 1e-3, 1e3, "torque cap [N m]"), "gain": Param(100.0, 0.0, 1e6, "gain"),

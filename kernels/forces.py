@@ -1,10 +1,28 @@
 """External forces: gravity, the elastic ground (penalty spring-damper with regularised
-Coulomb friction and force-dependent slip, as LPZRobots' soft contacts) and ropes.
+Coulomb friction and force-dependent slip, as LPZRobots' soft contacts) and ropes, with the
+contact and rope laws integrated implicitly (docs/physics.md, "Implicit contact").
+
+Each active contact's force is linearised in its point velocity v_x: the step uses
+F(v_x + dv) = F0 - B dv with dv = h (J a + w x v_c) the velocity change over the step of the
+sphere's contact point (v_c: the velocity of the sphere's centre); F0 takes the known part
+h w x v_c, the impedance the part h J a. The
+normal force includes its own spring's position change, so F0_n = k depth - (c + h k) v_z
+and B_nn = c + h k; friction is a damper of gain g = min(1/slip, mu F0_n / v_t), F0_t = -g v_t,
+B_tt = g. The normal impedance acts while the sphere is compressed (depth > 0), also in a step
+whose F0_n is clipped at 0 (separating faster than the spring pushes): deciding it on F0_n
+instead makes a light body on a strong damper cycle contact on / off with period 2 (a 4 g
+sphere at 5 ms rested 0.6 mm too deep with v_z = -+g h / 2). A rope of tension T = k (L - rest) - c dL/dt gets F0 = (T - h k v.n) n and
+B = (c + h k) n n^T. For the body's equation this adds h J^T B J (a point impedance, 6x6
+about the base origin) to its articulated inertia and F0 to its external wrench: implicit
+Euler of the contact impedance inside the same O(n) ABA sweep, as the joint servos' h kd +
+h^2 kp on the ABA pivot. The run parameter contact_implicit (theta, 0..1) scales h in all
+of this; theta = 0 is the explicit law.
 
 Positions are relative to the base origin (see kinematics); world heights add base_pos.
-Writes Scratch fext (external wrench about the base origin) and pA = v x_f (I v) - fext, the bias force
-that starts the articulated-body backward pass. Contact wrenches of one body are summed
-by the pairwise tree (mirror partners first).
+Reads Scratch R, p, v, com_w, IA (the rigid inertias). Writes Scratch fext (external wrench
+F0 about the base origin), pA = v x_f (I v) - fext (the bias force that starts the
+articulated-body backward pass) and adds h (contact + rope impedance) to IA. Contact wrenches
+and impedances of one body are summed by the pairwise tree (mirror partners first).
 """
 import taichi as ti
 
@@ -12,18 +30,27 @@ from . import spatial as sp
 
 
 @ti.func
-def ground_contact(m: ti.template(), w: ti.template(), e, b, c, height):
-    """Wrench of contact sphere c of body b on the ground plane z = 0 (`height`: the base
-    origin's world z)."""
+def ground_contact(m: ti.template(), w: ti.template(), e, b, c, height, hi):
+    """Wrench F0 and impedance B (6x6, about the base origin) of contact sphere c of body b on
+    the ground plane z = 0 (`height`: the base origin's world z; hi = theta h)."""
     R, p, v = w.R[e, b], w.p[e, b], w.v[e, b]
     r = m.contact_radius[e, c]
     center = p + R @ m.contact_pos[e, c]
     depth = r - (center[2] + height) - m.contact_layer[e]
     out = sp.vec6(0.0)
+    imp = sp.mat6(0.0)
     if depth > 0.0:
         x = center - sp.vec3(0.0, 0.0, r)
-        vx = sp.bottom(v) + sp.top(v).cross(x)
-        fn = m.contact_k[e, c] * depth - m.contact_c[e, c] * vx[2]
+        om = sp.top(v)
+        vx = sp.bottom(v) + om.cross(x)
+        # the contact point's velocity change over the step is h (J a + w x v_center): the
+        # velocity-product part is known now and goes into F0 (a rolling wheel's bottom point
+        # has J a = w^2 r upward, which is not a change of the centre's height)
+        vx = vx + hi * om.cross(sp.bottom(v) + om.cross(center))
+        k, cn = m.contact_k[e, c], m.contact_c[e, c]
+        bn = cn + hi * k
+        fn = ti.max(k * depth - bn * vx[2], 0.0)
+        gain = 0.0
         if fn > 0.0:
             vt = ti.sqrt(vx[0] * vx[0] + vx[1] * vx[1])
             inv_slip = 1.0 / ti.max(m.contact_slip[e, c], m.slip_min[e])
@@ -32,13 +59,16 @@ def ground_contact(m: ti.template(), w: ti.template(), e, b, c, height):
             if vt * inv_slip > fmax:
                 gain = fmax / vt
             out = sp.wrench_at(x, sp.vec3(-gain * vx[0], -gain * vx[1], fn))
-    return out
+        if hi > 0.0:      # the normal impedance stays while the sphere is compressed (see docstring)
+            B = sp.mat3([[gain, 0.0, 0.0], [0.0, gain, 0.0], [0.0, 0.0, bn]])
+            imp = sp.point_impedance(x, hi * B)
+    return out, imp
 
 
 @ti.func
-def rope_wrench(m: ti.template(), w: ti.template(), e, r, origin):
-    """Tension-only rope from a world anchor to a body point, acting in the masked axes;
-    its damper acts on the rate of change of the rope length."""
+def rope_wrench(m: ti.template(), w: ti.template(), e, r, origin, hi):
+    """Wrench F0 and impedance of a tension-only rope from a world anchor to a body point,
+    acting in the masked axes; its damper acts on the rate of change of the rope length."""
     b = m.rope_seg[r]
     R, p, v = w.R[e, b], w.p[e, b], w.v[e, b]
     x = p + R @ m.rope_point[e, r]
@@ -46,32 +76,44 @@ def rope_wrench(m: ti.template(), w: ti.template(), e, r, origin):
     d = (m.rope_anchor[e, r] - origin - x) * dims
     L = d.norm()
     out = sp.vec6(0.0)
+    imp = sp.mat6(0.0)
     if L > m.rope_rest[e, r] and L > 0.0:
         n = d / L
         vx = (sp.bottom(v) + sp.top(v).cross(x)) * dims
-        tension = m.rope_k[e, r] * (L - m.rope_rest[e, r]) - m.rope_c[e, r] * vx.dot(n)   # dL/dt = -v.n
+        k = m.rope_k[e, r]
+        bn = m.rope_c[e, r] + hi * k
+        tension = k * (L - m.rope_rest[e, r]) - bn * vx.dot(n)   # dL/dt = -v.n
         if tension > 0.0:
             out = sp.wrench_at(x, tension * n)
-    return out
+            if hi > 0.0:
+                imp = sp.point_impedance(x, (hi * bn) * n.outer_product(n))
+    return out, imp
 
 
 @ti.func
-def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template(), nr: ti.template()):
+def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template(),
+                    nr: ti.template(), h):
     origin = s.base_pos[e]
+    hi = h * m.contact_implicit[e]
     for b in range(nb):
         mass = m.mass[e, b]
         f = sp.wrench_at(w.com_w[e, b], sp.vec3(0.0, 0.0, mass * m.gravity[e]))
+        v = w.v[e, b]
+        bias = sp.cross_force(v, w.IA[e, b] @ v)       # with the rigid inertia, before the impedances
         n = m.contact_count[b]
         if n > 0:
             cs = m.contact_start[b]
             for i in range(n):
-                w.wc[e, cs + i] = ground_contact(m, w, e, b, cs + i, origin[2])
+                w.wc[e, cs + i], w.wcI[e, cs + i] = ground_contact(m, w, e, b, cs + i, origin[2], hi)
             sp.tree_sum(w.wc, e, cs, n)
+            sp.tree_sum(w.wcI, e, cs, n)
             f = f + w.wc[e, cs]
+            w.IA[e, b] = w.IA[e, b] + w.wcI[e, cs]
         w.fext[e, b] = f
+        w.pA[e, b] = bias - f
     for r in range(nr):
         b = m.rope_seg[r]
-        w.fext[e, b] = w.fext[e, b] + rope_wrench(m, w, e, r, origin)
-    for b in range(nb):
-        v = w.v[e, b]
-        w.pA[e, b] = sp.cross_force(v, w.IA[e, b] @ v) - w.fext[e, b]
+        fr, ir = rope_wrench(m, w, e, r, origin, hi)
+        w.fext[e, b] = w.fext[e, b] + fr
+        w.pA[e, b] = w.pA[e, b] - fr
+        w.IA[e, b] = w.IA[e, b] + ir

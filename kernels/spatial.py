@@ -69,6 +69,24 @@ def wrench_at(x, F):
 
 
 @ti.func
+def point_impedance(x, B):
+    """J^T B J for the point x: the 6x6 (about O) of a 3x3 symmetric B that acts on the
+    velocity v_x = v_O + w x x of the body point at x and returns a force there. It has the
+    form of a point mass's spatial inertia (B = m I gives spatial_inertia(m, x, 0))."""
+    X = skew(x)
+    upper = -(X @ B @ X)
+    side = X @ B
+    lower = -(B @ X)
+    out = mat6(0.0)
+    for i, j in ti.static(ti.ndrange(3, 3)):
+        out[i, j] = upper[i, j]
+        out[i, j + 3] = side[i, j]
+        out[i + 3, j] = lower[i, j]
+        out[i + 3, j + 3] = B[i, j]
+    return out
+
+
+@ti.func
 def rotation(k, q):
     """Rodrigues: rotation by angle q about the unit axis k."""
     s, c = ti.sin(q), ti.cos(q)

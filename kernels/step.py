@@ -103,7 +103,7 @@ class Engine:
                             sense_reward(m, s, io, w, e, self.reward_kind, self.reward_seg)
                             self.ctrl.act(e, s.step[e], s.step[e] * dt, io)
                             motor_targets(m, io, e, nm)
-                        external_forces(m, s, w, e, nb, nr)
+                        external_forces(m, s, w, e, nb, nr, h)
                         joint_torques(m, s, io, w, e, nb, h)
                         articulated_body(m, w, e, nb, self.floating)
                         integrate(s, w, e, nb, self.floating, h)
@@ -125,7 +125,7 @@ class Engine:
     @ti.func
     def dynamics_env(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), h):
         forward_kinematics(m, s, w, e, self.nb)
-        external_forces(m, s, w, e, self.nb, self.nr)
+        external_forces(m, s, w, e, self.nb, self.nr, h)
         joint_torques(m, s, io, w, e, self.nb, h)
         articulated_body(m, w, e, self.nb, self.floating)
 

@@ -41,6 +41,8 @@ RUN_PARAMS = {
     "ground_roughness": Param(0.8, 0.0, 100.0, "ground roughness (friction factor; plastic 0.8)"),
     "ground_slip": Param(0.01, 0.0, 10.0, "ground force-dependent slip [m/(s N)] (plastic 0.01)"),
     "slip_min": Param(1e-3, 1e-9, 10.0, "smallest slip used by the friction law (regularises Coulomb friction)"),
+    "contact_implicit": Param(1.0, 0.0, 1.0, "implicit weight theta of the ground contact and rope laws (1: implicit "
+                                             "Euler of their impedance, 0: the explicit law; docs/physics.md)"),
     "contact_layer": Param(0.001, 0.0, 0.1, "penetration allowed before the ground pushes (ODE surface layer) [m]"),
     "limit_k": Param(2e4, 0.0, 1e9, "joint-limit spring [N m/rad]"),
     "limit_c": Param(50.0, 0.0, 1e9, "joint-limit damper [N m s/rad]"),

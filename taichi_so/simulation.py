@@ -80,6 +80,11 @@ def _np_dtype(field):
     return {ti.i32: np.int32, ti.u32: np.uint32, ti.f64: np.float64}[field.dtype]
 
 
+def run_defaults(body) -> dict:
+    """The run parameters a body declares it needs (its RUN_DEFAULTS; none: {})."""
+    return dict(getattr(body, "RUN_DEFAULTS", {}))
+
+
 class Simulation:
     def __init__(self, body, envs: int = 1, seed=0, controller="fixed", params: dict | None = None):
         from . import bodies as body_registry
@@ -93,7 +98,7 @@ class Simulation:
         self._user_params = {k: np.asarray(v, dtype=np.float64) for k, v in (params or {}).items()}
         tables = [(f"body '{self.body.NAME}'", self.body.PARAMS), ("run", RUN_PARAMS),
                   (f"controller '{self.controller.name}'", self.controller.PARAMS)]
-        params = {**getattr(self.body, "RUN_DEFAULTS", {}), **(params or {})}
+        params = {**run_defaults(self.body), **(params or {})}
         self.params = resolve(params, tables, self.envs)
         self.seed_arg = seed
         seeds = env_seeds(seed, self.envs)
@@ -159,7 +164,8 @@ class Simulation:
             if hasattr(f, name):
                 _put(getattr(f, name), a)
         p = self.params
-        for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "limit_k", "limit_c"):
+        for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "contact_implicit", "limit_k",
+                     "limit_c"):
             _put(getattr(f, name), p[name])
         steps = np.minimum(np.ceil(p["noise_seconds"] / self.dt - 1e-9), 2 ** 31 - 1)
         _put(f.noise_steps, steps.astype(np.int32))
