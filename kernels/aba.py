@@ -1,13 +1,34 @@
 """Featherstone's articulated-body algorithm in world coordinates (physics_design.md 3.3).
 
 Backward pass from the leaves: each body's articulated inertia and bias force are its own
-plus the pairwise tree sum of its children's contributions (children are contiguous in
-breadth-first order, mirror partners adjacent). Root: a = -IA^-1 pA for a floating base,
+(with the implicit contact impedance of kernels/forces.py) plus the pairwise tree sum of its children's contributions (children are contiguous in
+breadth-first order, mirror partners adjacent); each joint's actuator enters its pivot with
+its torque cap (capped_actuator). Root: a = -IA^-1 pA for a floating base,
 0 for a fixed one. Forward pass: joint accelerations qdd and body accelerations.
 """
 import taichi as ti
 
 from . import spatial as sp
+
+
+@ti.func
+def capped_actuator(w: ti.template(), e, b, D, u):
+    """Add joint b's actuator to its pivot D and joint force u. Its implicit law tau~ - d qdd is
+    used when the torque it predicts, with qdd = u / D (the parent's acceleration taken as 0,
+    which is unknown until the forward pass), lies within the cap; else the capped constant
+    +-cap. A decision from tau~ alone (no qdd) saturates a stiff law every step and makes the
+    motor chatter bang-bang at the step rate: a wheel in ground contact at 1 ms did."""
+    cap = w.act_cap[e, b]
+    D_out, u_out = D, u
+    if cap >= 0.0:
+        t, d = w.act_tau[e, b], w.act_dimp[e, b]
+        Di, ui = D + d, u + t
+        pred = t - d * (ui / Di)
+        if ti.abs(pred) > cap:
+            u_out = u + (cap if pred > 0.0 else -cap)
+        else:
+            D_out, u_out = Di, ui
+    return D_out, u_out
 
 
 @ti.func
@@ -28,6 +49,7 @@ def articulated_body(m: ti.template(), w: ti.template(), e, nb: ti.template(), f
             U = IA @ S
             D = S.dot(U) + m.armature[e, b] + w.dimp[e, b]
             u = w.tau[e, b] - S.dot(pA)
+            D, u = capped_actuator(w, e, b, D, u)
             Ia = IA - U.outer_product(U) / D
             w.Ia[e, b] = Ia
             w.pa[e, b] = pA + Ia @ w.c[e, b] + U * (u / D)

@@ -3,9 +3,12 @@
 Every joint force law here is a spring-damper toward a target, integrated implicitly
 ("stable PD"): with qd+ = qd + h qdd, tau = -kp (q + h qd+ - q*) - kd (qd+ - qd*) equals
 tau~ - (h kd + h^2 kp) qdd, so the ABA pivot gets dimp = h kd + h^2 kp and the explicit part
-tau~ is what remains. A law whose tau~ exceeds its torque cap is applied as the capped
-constant instead (no implicit term). Laws: passive springs, joint limits, velocity motors,
-PD(+I) position servos and LPZRobots' velocity-controlled position servos.
+tau~ is what remains. Laws: passive springs, joint limits (Scratch tau, dimp), and the joint's
+actuator (Scratch act_tau = its tau~, act_dimp, act_cap): a velocity motor, a PD(+I) position
+servo or LPZRobots' velocity-controlled position servo. The actuator's torque cap is applied
+in the ABA backward pass (kernels/aba.py), where the joint's articulated inertia is known:
+the implicit law is used when its predicted torque lies within the cap, else the capped
+constant (no implicit term).
 """
 import taichi as ti
 
@@ -31,23 +34,12 @@ def motor_targets(m: ti.template(), io: ti.template(), e, nm: ti.template()):
 
 
 @ti.func
-def capped(tau, cap, dimp_if_free, tau_out, dimp_out):
-    """Add a law's torque: implicit when |tau| <= cap, else the capped constant."""
-    t, d = tau_out, dimp_out
-    if ti.abs(tau) > cap:
-        t += cap if tau > 0.0 else -cap
-    else:
-        t += tau
-        d += dimp_if_free
-    return t, d
-
-
-@ti.func
 def joint_torques(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), e,
                   nb: ti.template(), h):
     for b in range(1, nb):
         q, qd = s.q[e, b], s.qd[e, b]
         tau, dimp = 0.0, 0.0
+        act_tau, act_dimp, act_cap = 0.0, 0.0, -1.0      # no actuator
         k, c = m.spring_k[e, b], m.spring_c[e, b]
         if k != 0.0 or c != 0.0:
             tau += -k * (q + h * qd - m.spring_q0[e, b]) - c * qd
@@ -64,8 +56,9 @@ def joint_torques(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.t
         if at != 0:
             target = io.target[e, b]
             gain, cap = m.act_gain[e, b], m.act_cap[e, b]
+            law, d_law, cap_law = 0.0, 0.0, cap
             if at == ACT_VELOCITY:
-                tau, dimp = capped(-gain * (qd - target), cap, h * gain, tau, dimp)
+                law, d_law = -gain * (qd - target), h * gain
             elif at == ACT_POSITION:
                 kd, ki = m.act_damp[e, b], m.act_ki[e, b]
                 err = target - q
@@ -73,14 +66,17 @@ def joint_torques(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.t
                 if ki != 0.0:
                     integral = ti.min(0.5, ti.max(-0.5, integral + h * err))
                     s.servo_i[e, b] = integral
-                law = gain * (err - h * qd) - kd * qd + ki * integral
-                tau, dimp = capped(law, cap, h * kd + h * h * gain, tau, dimp)
+                law, d_law = gain * (err - h * qd) - kd * qd + ki * integral, h * kd + h * h * gain
             else:
                 err = target - q
                 rate = 0.5 * m.act_vmax[e, b] * err
                 lim = ti.abs(err) / h
                 rate = ti.min(lim, ti.max(-lim, rate))
-                cap_e = cap * ti.tanh(ti.abs(err) / m.act_halfwidth[e, b] + m.act_damp[e, b])
-                tau, dimp = capped(-gain * (qd - rate), cap_e, h * gain, tau, dimp)
+                cap_law = cap * ti.tanh(ti.abs(err) / m.act_halfwidth[e, b] + m.act_damp[e, b])
+                law, d_law = -gain * (qd - rate), h * gain
+            act_tau, act_dimp, act_cap = law, d_law, cap_law
         w.tau[e, b] = tau
         w.dimp[e, b] = dimp
+        w.act_tau[e, b] = act_tau
+        w.act_dimp[e, b] = act_dimp
+        w.act_cap[e, b] = act_cap

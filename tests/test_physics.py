@@ -156,21 +156,16 @@ def test_free_body_far_from_the_origin_keeps_its_straight_path():
     assert np.abs(out["base_vel"][:, 0] - v).max() < 1e-9
 
 
-def test_twowheeled_tracks_a_slow_wheel_command_at_its_physics_step():
+def test_twowheeled_tracks_a_slow_wheel_command_at_every_step():
     """A constant command u drives both wheels at u * motor_speed (x = u in sensor units; the
-    wheel slips a little against the dragging trunk). The ground friction is explicit, stable only
-    for h < 2 m_eff slip_min = 0.16 ms (bodies/twowheeled.py "Step size"); at 1 ms (10 substeps)
-    the wheel instead ends at about 1.15 rad/s of the wrong sign while the robot stands still."""
-    from taichi_so import bodies
-
-    sub = bodies.get("twowheeled").RUN_DEFAULTS["substeps"]
-    m_eff = 1.0 / (1.0 / 4.4 + 1.0 / (0.4 * 0.2))           # trunk 4 kg + wheels 2 x 0.2 kg; I = 0.4 m r^2
-    assert 0.01 / sub < 2 * m_eff * 1e-3 < 0.01 / 10
-    sim = ts.Simulation("twowheeled", envs=3, controller="constant", params={"u": [-0.05, 0.02, 0.3]})
-    sim.run(seconds=10, record=())
-    x = sim.snapshot()["qd"][:, 1] / 12.0
-    assert x == pytest.approx([-0.05, 0.02, 0.3], abs=0.002)
-    coarse = ts.Simulation("twowheeled", envs=3, controller="constant", params={"u": [-0.05, 0.02, 0.3], "substeps": 10})
-    coarse.run(seconds=10, record=())
-    x = coarse.snapshot()["qd"][:, 1] / 12.0
-    assert x[0] > 0.05 and x[1] < -0.05                       # the spurious state of the 1 ms step
+    wheel slips a little against the dragging trunk), at physics steps from 1 to 10 ms. Before the
+    motor cap was decided on the implicit prediction (kernels/aba.py), the capped motor chattered
+    bang-bang against the ground at >= 0.16 ms steps and ended at about 1.15 rad/s of the wrong
+    sign while the robot stood still."""
+    for substeps in (10, 1):
+        sim = ts.Simulation("twowheeled", envs=3, controller="constant",
+                            params={"u": [-0.05, 0.02, 0.3], "substeps": substeps})
+        sim.run(seconds=10, record=())
+        x = sim.snapshot()["qd"][:, 1:] / 12.0
+        assert x[:, 0] == pytest.approx([-0.05, 0.02, 0.3], abs=0.002)
+        assert np.array_equal(x[:, 0], x[:, 1])                  # mirror-symmetric
