@@ -44,12 +44,13 @@ gravity=-6, dt=0.02, substeps=200, noise=0.05 for those run settings. The start 
 start_height above the ground (0.1 m = LPZRobots' pose at z = 0); LPZRobots' sim dropped it
 upside down and turned it with an orientation operator, which is not built here.
 
-Step size: physics steps of 0.1 ms (RUN_DEFAULTS substeps=100 at dt=0.01). The 4 g feet and the light
-tibiae are too light for the engine's explicit ground contact (normal damper 10 N s/m,
-friction 1/slip = 100 N s/m) at the default 1 ms: there the feet chatter (~1 rad/s), slide
-outward and the robot ends up crouching on its hips instead of standing (trunk centre
-0.11 m instead of 0.45 m, 6 s after the drop at gravity -6). At 0.1 ms the trajectories agree
-with 0.025 ms within 5 mm.
+Step size: physics steps of 2 ms (RUN_DEFAULTS substeps=5 at dt=0.01), the largest at which the
+behaviour agrees with a 0.05 ms reference (tests/test_convergence.py): the standing height after
+the drop within 1 mm with all six feet loaded, and the mean trunk height of gentle periodic gaits
+within 1 cm. With the ground contact explicit the 4 g feet needed 0.1 ms (friction gain 1/slip =
+100 N s/m: h < 2 m / c = 80 us; at 1 ms the robot ended crouching); the contact is now implicit
+(docs/physics.md). At 5 ms the drop still stands, but gaits change: the mean height of one of
+three gaits is 6 cm off.
 
 Departures from LPZRobots, in short: passive tarsus and whisker joints are linear
 spring-dampers (the tarsus replaces a velocity servo held at 0 by the slope of its torque cap,
@@ -68,7 +69,7 @@ from taichi_so.params import Param
 
 NAME = "hexapod"
 DOC = __doc__
-RUN_DEFAULTS = {"substeps": 100}   # the light legs need 0.1 ms physics steps (see "Step size")
+RUN_DEFAULTS = {"substeps": 5}   # physics step 2 ms, the largest converged one (see "Step size")
 
 PI = np.pi
 

@@ -67,10 +67,13 @@ plastic (body_*); the paper's ground ("Env Normal") is the run params ground_rou
 ground_slip 0, ground_hardness 10, ground_elasticity 0.95.
 
 Run settings (RUN_DEFAULTS): LPZRobots' humanoid sims step 0.01 s with controlinterval 2, i.e.
-dt = 0.02, and substeps 40 (h = 0.5 ms): the integrator does not conserve the floating base's linear
-momentum exactly, an O(h) error that the fast, torque-saturated servo motions make large
-(the running Braitenberg man, hanging in the air, drifts ~14 m in 120 s at h = 0.5 ms and
-about 4 times that at h = 2 ms; bungee_xyz = 1 holds it in place).
+dt = 0.02, and substeps 10 (h = 2 ms), the largest step at which the behaviour agrees with a
+0.05 ms reference (tests/test_convergence.py): the hanging height within 1 mm, the Braitenberg
+man's (c = -1.2, s4avg 15) period within 5 % and amplitude within 15 %. At 4 ms the running mode
+is lost (autocorrelation 0.34 instead of 0.93). The integrator does not conserve the floating
+base's linear momentum exactly, an O(h) error that the fast, torque-saturated servo motions
+make large (the running Braitenberg man, hanging in the air, drifts ~3.4 m in 40 s at 2 ms and
+0.3 m at 0.2 ms; bungee_xyz = 1 holds it in place).
 The paper's Fig. 1 also averages the sensors over s4avg = 15 control steps, a controller setting.
 """
 import numpy as np
@@ -80,7 +83,7 @@ from taichi_so.params import Param
 
 NAME = "humanoid"
 DOC = __doc__
-RUN_DEFAULTS = {"dt": 0.02, "substeps": 40}
+RUN_DEFAULTS = {"dt": 0.02, "substeps": 10}
 
 PI = np.pi
 
@@ -365,6 +368,7 @@ def build(p, b):
 class _Body:
     def __init__(self, name, defaults, doc):
         self.NAME, self.DOC, self.build = name, doc, build
+        self.RUN_DEFAULTS = RUN_DEFAULTS
         self.PARAMS = {k: (Param(defaults[k], v.lo, v.hi, v.doc, v.integer, v.shared) if k in defaults else v)
                        for k, v in PARAMS.items()}
 

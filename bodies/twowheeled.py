@@ -14,22 +14,21 @@ front of and behind the axle (tip to axle : axle to tip = 1.5 : 1.75), i.e. the 
 fore_aft_ratio (or directly with wheel_offset). Ground hardness and elasticity are the run
 parameters ground_hardness and ground_elasticity (LPZRobots' substance formulas).
 
-Step size: physics steps of 1/6400 s (RUN_DEFAULTS substeps=64 at dt = 0.01). The ground's
-friction is explicit, F = -v_t / slip (regularised Coulomb, slip >= slip_min = 1e-3), and
-symplectic Euler on m v' = -v / slip is stable only for h < 2 m slip. Here m is the wheel's
-effective mass at its contact point when its motor torque is capped (so the motor's implicit
-damping is off): 1/m = 1/m_total + r^2/I_wheel, with I_wheel = 0.4 m_wheel r^2 — 0.079 kg for
-the default wheel. So h < 2 * 0.079 * 1e-3 = 0.16 ms. At 1 ms (10 substeps) a slow command
-(|u| < ~0.1) ends on a spurious state: the wheel chatters against the ground within each
-control step and settles at about 1.15 rad/s of the *wrong* sign while the robot stands still
-(tests/test_physics.py). With dt changed, keep dt / substeps below 0.16 ms.
+Step size: one physics step per control step, 10 ms (RUN_DEFAULTS substeps=1 at dt = 0.01); the
+behaviour agrees with a 0.05 ms reference (tests/test_convergence.py): the fixed-SO(2) circle's
+radius 6.1944 m at both, the sinking 6.395 mm, slow wheel commands within 0.002.
+Ground contact and friction are implicit (docs/physics.md). An earlier version needed 0.16 ms:
+a slow command (|u| < ~0.1) ended on a spurious wheel state (1.15 rad/s of the wrong sign at
+1 ms). That was the wheel motor's torque cap, decided from the explicit torque estimate, which
+made the motor chatter bang-bang at the step rate against the ground; the cap is now decided
+on the implicit prediction (kernels/aba.py), and the slow command is tracked at 0.05-10 ms.
 """
 from taichi_so.builder import Material, capsule_inertia, sphere_inertia
 from taichi_so.params import Param
 
 NAME = "twowheeled"
 DOC = __doc__
-RUN_DEFAULTS = {"substeps": 64}   # physics step 0.156 ms: inside the explicit friction's stability limit (above)
+RUN_DEFAULTS = {"substeps": 1}   # physics step 10 ms = the control period (see "Step size")
 
 PARAMS = {
     "wheel_size": Param(1.0, 0.5, 3.0, "wheel radius = 0.25*wheel_size [m]"),

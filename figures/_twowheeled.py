@@ -35,9 +35,10 @@ rule's own defaults (LPZRobots' where they come from there) where it does not:
   c_init       1.0 ("C = c I with c close to 1", footnote 6; ulr and pimax); Fig. 7 uses its
                caption's 1.2 (all rules)
   timing       dt = 0.01 s control period (LPZRobots simstepsize 0.01, controlinterval 1),
-               64 physics substeps (0.156 ms: the explicit ground friction needs < 0.16 ms; at
-               the 10 substeps used before, a slow wheel command ended on a spurious state,
-               bodies/twowheeled.py "Step size")
+               64 physics substeps (0.156 ms): the step at which docs/twowheeled.md's numbers
+               were made. The body's own default is now 10 ms (implicit contact; the spurious
+               wheel state that forced 0.156 ms was the motor cap, bodies/twowheeled.py "Step
+               size"); the figures keep 0.156 ms until they are re-run at it
 A parameter a condition sets that the chosen rule does not have is dropped with a printed note.
 Each condition runs SEEDS envs that differ only in their noise seed; env s of every
 condition uses the same seed, so conditions start from the same noise ("the same start").
@@ -59,7 +60,7 @@ CONTROLLERS = ("ulr", "pimax", "dep")
 PROTOCOLS = ("paper", "noisy")
 NOISE = 0.1               # sensor noise strength (LPZRobots' default), white uniform
 NOISE_SECONDS = 5.0       # the paper protocol: noise only during the first 5 s of simulated time
-PHYSICS_STEP = 0.01 / 64   # s: TWOWHEELED's physics step (bodies/twowheeled.py "Step size": < 0.16 ms)
+PHYSICS_STEP = 0.01 / 64   # s: the step of the published figure numbers (not the body's default 10 ms)
 RUN_SETTING = dict(dt=0.01, substeps=64)
 RULES = {
     "ulr": dict(rate="eps", setting=dict(eps=0.001, c_init=1.0, beta=1.5, eps_A=0.1, delta_x=0),

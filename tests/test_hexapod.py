@@ -2,8 +2,8 @@
 geometry against the spec, exact mirror symmetry, rest after the drop, servo laws (torques
 from an independent inverse dynamics) and stability under random commands.
 
-Most runs use substeps=100 (h = 0.1 ms), the step size at which the hexapod's light legs
-give converged contact dynamics with this engine (see the body's docstring)."""
+Runs use the body's default physics step (2 ms, RUN_DEFAULTS; its convergence is
+tests/test_convergence.py's)."""
 import numpy as np
 import pytest
 
@@ -14,7 +14,7 @@ from taichi_so.controllers import Linear
 from taichi_so.model import compile_model
 from conftest import mirror_defect
 
-FINE = {"substeps": 100}
+FINE = {}   # the body's RUN_DEFAULTS
 NM = 18
 SERVO_LIMIT = np.r_[np.full(6, 0.9), np.full(6, 1.3), np.full(6, 1.8)]   # hip up/down, front/back, knee
 LEGS = ["fl", "fr", "ml", "mr", "hl", "hr"]

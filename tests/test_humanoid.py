@@ -1,9 +1,8 @@
 """HUMANOID (robots_spec.md section 4): structure, exact mirror symmetry, rest on the bungee,
 servo response, stability under random commands, and the Braitenberg man (paper Sect. 3.2).
 
-Runs use dt = 0.02 (LPZRobots: step 0.01 x controlinterval 2) and 40 substeps (h = 0.5 ms):
-the engine's integrator does not conserve the floating base's linear momentum exactly (an
-O(h) drift that the fast servo motions make large), so the humanoid needs small substeps.
+Runs use the body's RUN_DEFAULTS, dt = 0.02 (LPZRobots: step 0.01 x controlinterval 2) and 10
+substeps (h = 2 ms; its convergence is tests/test_convergence.py's).
 Two batch shapes are compiled: the bungee body and the fixed-trunk body, each with 2 envs and
 the "fixed" controller.
 """
@@ -18,7 +17,7 @@ from taichi_so.model import compile_model
 from taichi_so.params import RUN_PARAMS, resolve
 from conftest import mirror_defect
 
-RUN = {"dt": 0.02, "substeps": 40}
+RUN = dict(get("humanoid").RUN_DEFAULTS)
 DT = RUN["dt"]
 ORDER17 = ["hip_l_a1", "hip_l_a2", "hip_r_a1", "hip_r_a2", "knee_l", "knee_r", "ankle_l", "ankle_r",
            "shoulder_l_a1", "shoulder_l_a2", "shoulder_r_a1", "shoulder_r_a2", "elbow_l", "elbow_r",
