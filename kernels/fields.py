@@ -121,7 +121,8 @@ class Fields(Allocator):
             setattr(m, name, self.per_env(sp.vec3, nr_))
         for name in ("rope_k", "rope_c", "rope_rest"):
             setattr(m, name, self.per_env(ti.f64, nr_))
-        for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "contact_implicit", "limit_k", "limit_c",
+        for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "contact_implicit", "momentum_projection",
+                     "total_mass", "limit_k", "limit_c",
                      "map_gain", "map_noise", "reward_scale", "reward_center"):
             setattr(m, name, self.per_env(ti.f64))
         m.noise_steps = self.per_env(ti.i32)
@@ -157,6 +158,7 @@ class Fields(Allocator):
         w.Ia = self.per_env(sp.mat6, nb_)
         for name in ("D", "u", "tau", "dimp", "qdd", "act_tau", "act_dimp", "act_cap"):
             setattr(w, name, self.per_env(ti.f64, nb_))
+        w.mom = self.per_env(sp.vec3, nb_)     # per-body momentum terms (kernels/momentum.py)
         w.wc = self.per_env(sp.vec6, nc_)
         w.wcI = self.per_env(sp.mat6, nc_)     # contact impedances h J^T B J (kernels/forces.py)
         io.reward = self.per_env(ti.f64)

@@ -15,6 +15,7 @@ from .aba import articulated_body
 from .forces import external_forces
 from .integrate import integrate
 from .kinematics import forward_kinematics
+from .momentum import mass_moment, momentum, momentum_rate
 from . import rng
 from .sensors import sense, sense_reward
 
@@ -86,6 +87,28 @@ class Engine:
             s.world_x[e, i] = m.map_gain[e] * io.y[e, i] + m.map_noise[e] * u
 
     @ti.func
+    def integrate_step(self, e, m: ti.template(), s: ti.template(), w: ti.template(), h):
+        """Semi-implicit Euler, then (floating base, momentum_projection = 1) the linear-momentum
+        projection of kernels/momentum.py: P+ = P + h dP/dt and c+ = c + h P+ / M exactly, by a
+        uniform velocity and shift of the robot."""
+        nb = ti.static(self.nb)
+        if ti.static(self.floating):
+            if m.momentum_projection[e] != 0.0:
+                M = m.total_mass[e]
+                target = momentum(m, w, e, nb) + h * momentum_rate(m, w, e, nb)
+                com_target = s.base_pos[e] + mass_moment(m, w, e, nb) / M + h * target / M
+                integrate(s, w, e, nb, self.floating, h)
+                forward_kinematics(m, s, w, e, nb)
+                dv = (target - momentum(m, w, e, nb)) / M
+                v = s.base_vel[e]
+                s.base_vel[e] = sp.join(sp.top(v), sp.bottom(v) + dv)
+                s.base_pos[e] = com_target - mass_moment(m, w, e, nb) / M
+            else:
+                integrate(s, w, e, nb, self.floating, h)
+        else:
+            integrate(s, w, e, nb, self.floating, h)
+
+    @ti.func
     def advance_env(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(),
                     n_ctrl, n_sub, dt, step0, record_every):
         nb, ns, nm, nr = ti.static(self.nb, self.ns, self.nm, self.nr)
@@ -106,7 +129,7 @@ class Engine:
                         external_forces(m, s, w, e, nb, nr, h)
                         joint_torques(m, s, io, w, e, nb, h)
                         articulated_body(m, w, e, nb, self.floating)
-                        integrate(s, w, e, nb, self.floating, h)
+                        self.integrate_step(e, m, s, w, h)
                 s.step[e] = s.step[e] + 1
                 if self.diverged(e, s):
                     s.frozen[e] = 1

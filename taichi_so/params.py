@@ -43,6 +43,9 @@ RUN_PARAMS = {
     "slip_min": Param(1e-3, 1e-9, 10.0, "smallest slip used by the friction law (regularises Coulomb friction)"),
     "contact_implicit": Param(1.0, 0.0, 1.0, "implicit weight theta of the ground contact and rope laws (1: implicit "
                                              "Euler of their impedance, 0: the explicit law; docs/physics.md)"),
+    "momentum_projection": Param(1.0, 0.0, 1.0, "1: a floating robot's linear momentum follows P+ = P + h dP/dt "
+                                                "exactly (no O(h) drift); 0: plain semi-implicit Euler (docs/physics.md)",
+                                 integer=True),
     "contact_layer": Param(0.001, 0.0, 0.1, "penetration allowed before the ground pushes (ODE surface layer) [m]"),
     "limit_k": Param(2e4, 0.0, 1e9, "joint-limit spring [N m/rad]"),
     "limit_c": Param(50.0, 0.0, 1e9, "joint-limit damper [N m s/rad]"),

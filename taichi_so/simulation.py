@@ -164,9 +164,10 @@ class Simulation:
             if hasattr(f, name):
                 _put(getattr(f, name), a)
         p = self.params
-        for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "contact_implicit", "limit_k",
-                     "limit_c"):
+        for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "contact_implicit",
+                     "momentum_projection", "limit_k", "limit_c"):
             _put(getattr(f, name), p[name])
+        _put(f.total_mass, m.total_mass())
         steps = np.minimum(np.ceil(p["noise_seconds"] / self.dt - 1e-9), 2 ** 31 - 1)
         _put(f.noise_steps, steps.astype(np.int32))
 
