@@ -44,13 +44,13 @@ gravity=-6, dt=0.02, substeps=200, noise=0.05 for those run settings. The start 
 start_height above the ground (0.1 m = LPZRobots' pose at z = 0); LPZRobots' sim dropped it
 upside down and turned it with an orientation operator, which is not built here.
 
-Step size: physics steps of 2 ms (RUN_DEFAULTS substeps=5 at dt=0.01), the largest at which the
+Step size: physics steps of 1 ms (RUN_DEFAULTS substeps=10 at dt=0.01), the largest at which the
 behaviour agrees with a 0.05 ms reference (tests/test_convergence.py): the standing height after
-the drop within 1 mm with all six feet loaded, and the mean trunk height of gentle periodic gaits
-within 1 cm. With the ground contact explicit the 4 g feet needed 0.1 ms (friction gain 1/slip =
-100 N s/m: h < 2 m / c = 80 us; at 1 ms the robot ended crouching); the contact is now implicit
-(docs/physics.md). At 5 ms the drop still stands, but gaits change: the mean height of one of
-three gaits is 6 cm off.
+the drop within 1 mm with all six feet loaded, and the mean trunk height of three gentle periodic
+gaits within 1 cm (0.9 mm, 0.4 mm, 9.0 mm off). At 2 ms the drop still stands (0.6 mm), but one
+gait's mean height is 1.16 cm off, just outside the tolerance. With the ground contact explicit
+the 4 g feet needed 0.1 ms (friction gain 1/slip = 100 N s/m: h < 2 m / c = 80 us; at 1 ms the
+robot ended crouching); the contact is now implicit (docs/physics.md).
 
 Departures from LPZRobots, in short: passive tarsus and whisker joints are linear
 spring-dampers (the tarsus replaces a velocity servo held at 0 by the slope of its torque cap,
@@ -69,7 +69,7 @@ from taichi_so.params import Param
 
 NAME = "hexapod"
 DOC = __doc__
-RUN_DEFAULTS = {"substeps": 5}   # physics step 2 ms, the largest converged one (see "Step size")
+RUN_DEFAULTS = {"substeps": 10}   # physics step 1 ms, the largest converged one (see "Step size")
 
 PI = np.pi
 

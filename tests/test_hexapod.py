@@ -2,7 +2,7 @@
 geometry against the spec, exact mirror symmetry, rest after the drop, servo laws (torques
 from an independent inverse dynamics) and stability under random commands.
 
-Runs use the body's default physics step (2 ms, RUN_DEFAULTS; its convergence is
+Runs use the body's default physics step (1 ms, RUN_DEFAULTS; its convergence is
 tests/test_convergence.py's)."""
 import numpy as np
 import pytest
