@@ -171,7 +171,9 @@ class BodyBuilder:
     def link(self, name, parent, joint="revolute", axis=(0, 1, 0), anchor=(0, 0, 0), mass=0.0,
              inertia=None, com=(0, 0, 0), rot=None, armature=1e-3, q0=0.0, limit=None, spring=None):
         """Add a segment joined to `parent` by a 1-DOF joint (`revolute` or `prismatic`).
-        `axis` and `anchor` are in the parent frame; `limit` = (lo, hi); `spring` = (k, c, q_rest)."""
+        `anchor` is in the parent frame, `axis` in the child frame (the parent frame turned by
+        `rot`; the same as the parent frame when rot is None); `limit` = (lo, hi); `spring` =
+        (k, c, q_rest)."""
         jt = {"revolute": JOINT_REVOLUTE, "prismatic": JOINT_PRISMATIC}.get(joint)
         if jt is None:
             raise BodyError(f"{self.source}: segment '{name}': joint must be 'revolute' or 'prismatic', got '{joint}'")

@@ -107,14 +107,29 @@ class Model:
 
 
 def _rot_to_quat(R):
+    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd: divide by the largest of
+    4w^2, 4x^2, 4y^2, 4z^2, so half-turns about any axis come out right)."""
     R = np.asarray(R, float)
     if not np.allclose(R @ R.T, np.eye(3), atol=1e-12) or np.linalg.det(R) < 0:
         raise BodyError("base orientation must be a rotation matrix")
-    w = np.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
-    x = np.copysign(np.sqrt(max(0.0, 1 + R[0, 0] - R[1, 1] - R[2, 2])) / 2, R[2, 1] - R[1, 2])
-    y = np.copysign(np.sqrt(max(0.0, 1 - R[0, 0] + R[1, 1] - R[2, 2])) / 2, R[0, 2] - R[2, 0])
-    z = np.copysign(np.sqrt(max(0.0, 1 - R[0, 0] - R[1, 1] + R[2, 2])) / 2, R[1, 0] - R[0, 1])
-    q = np.array([w, x, y, z])
+    t = np.trace(R)
+    d = np.array([t, R[0, 0], R[1, 1], R[2, 2]])
+    i = int(np.argmax(d))
+    if i == 0:
+        w = np.sqrt(1.0 + t) / 2
+        q = [w, (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)]
+    elif i == 1:
+        x = np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2]) / 2
+        q = [(R[2, 1] - R[1, 2]) / (4 * x), x, (R[0, 1] + R[1, 0]) / (4 * x), (R[0, 2] + R[2, 0]) / (4 * x)]
+    elif i == 2:
+        y = np.sqrt(1.0 - R[0, 0] + R[1, 1] - R[2, 2]) / 2
+        q = [(R[0, 2] - R[2, 0]) / (4 * y), (R[0, 1] + R[1, 0]) / (4 * y), y, (R[1, 2] + R[2, 1]) / (4 * y)]
+    else:
+        z = np.sqrt(1.0 - R[0, 0] - R[1, 1] + R[2, 2]) / 2
+        q = [(R[1, 0] - R[0, 1]) / (4 * z), (R[0, 2] + R[2, 0]) / (4 * z), (R[1, 2] + R[2, 1]) / (4 * z), z]
+    q = np.array(q)
+    if q[0] < 0:
+        q = -q
     return q / np.linalg.norm(q)
 
 

@@ -66,3 +66,20 @@ def test_ten_minutes_of_random_commands_stay_finite(body):
     if lim.any():
         hi = sim.model.arrays["limit_hi"][0, 1:][lim]
         assert np.all(np.abs(out["q"][:, :, lim]) < hi + 0.1)
+
+
+def test_base_orientation_quaternion_of_any_rotation_including_half_turns():
+    """model._rot_to_quat once returned a wrong quaternion for half-turns about mixed-sign axes."""
+    from taichi_so.model import _rot_to_quat
+
+    def q2m(q):
+        w, x, y, z = q
+        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+    rng = np.random.default_rng(0)
+    mats = [q2m(q / np.linalg.norm(q)) for q in rng.normal(size=(200, 4))]
+    mats += [np.array([[0.0, -1, 0], [-1, 0, 0], [0, 0, -1]]), np.diag([-1.0, -1, 1]), np.diag([1.0, -1, -1]), np.eye(3)]
+    for R in mats:
+        assert np.abs(q2m(_rot_to_quat(R)) - R).max() < 1e-12
