@@ -1,0 +1,94 @@
+"""taichi-so against MuJoCo on our own bodies, side by side in one process, same machine and
+thread count: TWOWHEELED (1024 envs), HUMANOID hanging on its bungee (64) and HEXAPOD (64).
+
+  taichi-so  each body at its defaults (RUN_DEFAULTS: the largest converged physics step,
+             docs/physics.md), the `ulr` learning rule in the loop (noise 0.05), no recording;
+             a 20-step warm-up compiles, then run(seconds) is timed, continued until it lasted
+             MIN_WALL seconds
+  MuJoCo     the same bodies exported by taichi_so.mjcf, mujoco.rollout over as many envs with a
+             fixed open-loop command, at the largest timestep at which MuJoCo's own behaviour
+             metric agrees with MuJoCo at 0.25 ms (benchmarks/mujoco_rollout.py states the
+             metrics, tolerances and contact settings)
+Columns: physics step, env-steps/s (envs x physics steps / wall s), aggregate real-time factor
+(RTF = envs x simulated s / wall s) and the ratio taichi-so RTF / MuJoCo RTF. A row whose cores
+were shared with other processes is marked (its rate is a lower bound).
+
+    python benchmarks/vs_mujoco.py                 # -> benchmarks/out/vs_mujoco.json
+    python benchmarks/vs_mujoco.py --quick         # small batches, short runs (smoke test)
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import mujoco_rollout as mj  # noqa: E402
+
+DEFAULT_OUT = HERE / "out" / "vs_mujoco.json"
+BODIES = {"twowheeled": (1024, 16), "humanoid": (64, 16), "hexapod": (64, 16)}   # envs (full, quick)
+MIN_WALL = (5.0, 0.5)
+
+
+def taichi_row(body, envs, threads, min_wall):
+    import taichi_so as ts
+    ts.runtime.init(arch="cpu", threads=threads, offline_cache=False)   # see step_rate.py on the cache key
+    sim = ts.Simulation(body, envs=envs, controller="ulr", params={"noise": 0.05})
+    sim.run(steps=20, record=())
+    h = sim.dt / sim.substeps
+    steps, wall = 0, 0.0
+    chunk = max(1, int(200_000 / (envs * sim.substeps)))
+    own0, mach0 = mj._cpu()
+    while wall < min_wall:
+        t = time.perf_counter()
+        sim.run(steps=chunk, record=())
+        wall += time.perf_counter() - t
+        steps += chunk
+    own1, mach1 = mj._cpu()
+    others = None if mach0 is None else max(0.0, ((mach1 - mach0) - (own1 - own0)) / wall)
+    sim_seconds = steps * sim.dt
+    import os
+    return dict(engine="taichi-so", body=body, envs=envs, threads=threads, step=h, dt=sim.dt, substeps=sim.substeps,
+                controller="ulr", sim_seconds=sim_seconds, wall_seconds=wall,
+                env_steps_per_s=envs * steps * sim.substeps / wall, rtf=envs * sim_seconds / wall,
+                diverged=len(sim.diverged), others=others,
+                contended=others is not None and others > (os.cpu_count() or 1) - threads + mj.BUSY)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    a = ap.parse_args(argv)
+    q = 1 if a.quick else 0
+    ours = {b: taichi_row(b, n[q], a.threads, MIN_WALL[q]) for b, n in BODIES.items()}
+    theirs = {r["body"]: r for r in mj.mujoco_rows(a.threads, a.quick)}
+    print(f"{'body':<11} {'envs':>5} | {'taichi-so step':>14} {'env-steps/s':>12} {'RTF':>9} | "
+          f"{'MuJoCo step':>11} {'env-steps/s':>12} {'RTF':>9} | {'RTF ratio':>9}")
+    table = []
+    for b in BODIES:
+        o, t = ours[b], theirs[b]
+        ratio = o["rtf"] / t["rtf"]
+        mark = lambda r: "!" if r.get("contended") else ""  # noqa: E731
+        print(f"{b:<11} {o['envs']:>5} | {o['step'] * 1e3:>11.3g} ms {o['env_steps_per_s']:>12.4g} "
+              f"{o['rtf']:>8.4g}{mark(o):1} | {t['step'] * 1e3:>8.3g} ms {t['env_steps_per_s']:>12.4g} "
+              f"{t['rtf']:>8.4g}{mark(t):1} | {ratio:>8.3g}x")
+        table.append(dict(body=b, taichi_rtf=o["rtf"], mujoco_rtf=t["rtf"], ratio=ratio))
+    print(f"threads {a.threads}; taichi-so with ulr in the loop, MuJoCo open loop (no controller); "
+          "! = other processes shared the cores (a lower bound)")
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = a.out.with_suffix(".tmp")
+    tmp.write_text(json.dumps(dict(date=datetime.datetime.now().isoformat(timespec="seconds"), threads=a.threads,
+                                   quick=a.quick, table=table, taichi=list(ours.values()),
+                                   mujoco=list(theirs.values())), indent=1))
+    tmp.replace(a.out)
+
+
+if __name__ == "__main__":
+    main()
