@@ -186,15 +186,9 @@ def choose_step(body, seconds):
 
 
 def _cpu():
-    """(CPU seconds of this process, busy CPU seconds of the machine or None)."""
-    own = time.process_time()
-    try:
-        with open("/proc/stat") as fh:
-            user, nice, system, _idle, _iowait, irq, softirq = map(int, fh.readline().split()[1:8])
-        machine = (user + nice + system + irq + softirq) / os.sysconf("SC_CLK_TCK")
-    except (OSError, ValueError):
-        machine = None
-    return own, machine
+    """(CPU seconds of this process, busy CPU seconds of the machine or None): step_rate's."""
+    from step_rate import cpu_seconds
+    return cpu_seconds()
 
 
 def throughput(body, h, envs, seconds, threads, max_steps=None):

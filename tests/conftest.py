@@ -33,3 +33,17 @@ def mirror_defect(a, b, keys=None):
 @pytest.fixture(scope="session")
 def taichi():
     return ts.init()
+
+
+def periodicity(x, dt):
+    """Largest sensor std of x (T x n); the median autocorrelation peak of the 6 most active
+    sensors and the median lag of those peaks [s]."""
+    amp = x.std(0)
+    peaks = []
+    for i in np.argsort(-amp)[:6]:
+        s = x[:, i] - x[:, i].mean()
+        r = np.array([np.dot(s[:len(s) - k], s[k:]) for k in range(len(s) // 2)]) / np.dot(s, s)
+        k0 = np.argmax(r < 0)
+        k = k0 + int(np.argmax(r[k0:]))
+        peaks.append((r[k], k * dt))
+    return float(amp.max()), float(np.median([p[0] for p in peaks])), float(np.median([p[1] for p in peaks]))

@@ -16,6 +16,7 @@ import pytest
 
 import taichi_so as ts
 from taichi_so import bodies
+from conftest import periodicity
 
 FINE = 2.5e-4
 REFERENCE = 5e-5
@@ -65,26 +66,13 @@ def hexapod_metrics(h):
                 others_clear=float(bottom[~feet].min()), gait_height=out["base_pos"][20:, :, 2].mean(0))
 
 
-def _periodicity(x, dt):
-    """Largest sensor std; median autocorrelation peak and its lag over the 6 most active sensors."""
-    amp = x.std(0)
-    peaks = []
-    for i in np.argsort(-amp)[:6]:
-        s = x[:, i] - x[:, i].mean()
-        r = np.array([np.dot(s[:len(s) - k], s[k:]) for k in range(len(s) // 2)]) / np.dot(s, s)
-        k0 = np.argmax(r < 0)
-        k = k0 + int(np.argmax(r[k0:]))
-        peaks.append((r[k], k * dt))
-    return float(amp.max()), float(np.median([p[0] for p in peaks])), float(np.median([p[1] for p in peaks]))
-
-
 def humanoid_metrics(h):
     p = _with_step("humanoid", h)
     sim = ts.Simulation("humanoid", envs=2, seed=3, controller="fixed",
                         params={**p, "c": [0.0, -1.2], "noise": [0.0, 0.01], "s4avg": [1, 15]})
     out = sim.run(seconds=40.0, record=("sensors", "base"))
     assert not sim.diverged
-    amp, acf, period = _periodicity(out["x"][-1000:, 1], p["dt"])
+    amp, acf, period = periodicity(out["x"][-1000:, 1], p["dt"])
     return dict(hang=out["base_pos"][-250:, 0, 2].mean(), amp=amp, acf=acf, period=period)
 
 

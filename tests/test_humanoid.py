@@ -15,7 +15,7 @@ from taichi_so.builder import BodyBuilder
 from taichi_so.controllers import Linear, mirror_matrix, mirror_vector
 from taichi_so.model import compile_model
 from taichi_so.params import RUN_PARAMS, resolve
-from conftest import mirror_defect
+from conftest import mirror_defect, periodicity
 
 RUN = dict(get("humanoid").RUN_DEFAULTS)
 DT = RUN["dt"]
@@ -242,16 +242,7 @@ def test_random_commands_600s_stay_finite_and_inside_the_stops():
 
 
 def _sensor_stats(x):
-    """Largest sensor std, median autocorrelation peak of the most active joints, their period."""
-    amp = x.std(0)
-    peaks = []
-    for i in np.argsort(-amp)[:6]:
-        s = x[:, i] - x[:, i].mean()
-        r = np.array([np.dot(s[:len(s) - k], s[k:]) for k in range(len(s) // 2)]) / np.dot(s, s)
-        k0 = np.argmax(r < 0)
-        k = k0 + int(np.argmax(r[k0:]))
-        peaks.append((r[k], k * DT))
-    return amp.max(), float(np.median([p[0] for p in peaks])), float(np.median([p[1] for p in peaks]))
+    return periodicity(x, DT)
 
 
 def _phase(a, b, period):
