@@ -46,6 +46,8 @@ def mujoco_drift(h, seconds):
     _, _, spec = mjcf.describe("humanoid", PARAMS)
     model = mujoco.MjModel.from_xml_string(mjcf.export("humanoid", {**PARAMS, "dt": h, "substeps": 1}))
     data = mujoco.MjData(model)
+    warnings = []
+    mujoco.set_mju_user_warning(warnings.append)      # counted in the row, not written to MUJOCO_LOG.TXT
     mujoco.mj_resetDataKeyframe(model, data, 0)
     mujoco.mj_forward(model, data)
     c0 = data.subtree_com[0].copy()
@@ -58,8 +60,9 @@ def mujoco_drift(h, seconds):
         data.ctrl[:] = mjcf.command_to_ctrl(spec, u)
         mujoco.mj_step(model, data, per_ctrl)
     mujoco.mj_forward(model, data)
+    mujoco.set_mju_user_warning(None)
     return dict(engine="mujoco", step=h, drift_m=float(np.linalg.norm(data.subtree_com[0] - c0)),
-                diverged=int(not np.all(np.isfinite(data.qpos))))
+                diverged=int(not np.all(np.isfinite(data.qpos))), warnings=[str(w) for w in warnings])
 
 
 def main(argv=None):
@@ -74,7 +77,8 @@ def main(argv=None):
         for eng in a.engines:
             r = (taichi_drift if eng == "taichi-so" else mujoco_drift)(h, a.seconds)
             rows.append(r)
-            print(f"{eng:<10} h = {h * 1e3:5.2f} ms  centre-of-mass drift in {a.seconds:g} s: {r['drift_m']:.4g} m",
+            note = " (diverged)" if r["diverged"] else (" (MuJoCo warned: unstable)" if r.get("warnings") else "")
+            print(f"{eng:<10} h = {h * 1e3:5.2f} ms  centre-of-mass drift in {a.seconds:g} s: {r['drift_m']:.4g} m{note}",
                   flush=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
