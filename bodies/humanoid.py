@@ -67,13 +67,12 @@ plastic (body_*); the paper's ground ("Env Normal") is the run params ground_rou
 ground_slip 0, ground_hardness 10, ground_elasticity 0.95.
 
 Run settings (RUN_DEFAULTS): LPZRobots' humanoid sims step 0.01 s with controlinterval 2, i.e.
-dt = 0.02, and substeps 10 (h = 2 ms), the largest step at which the behaviour agrees with a
+dt = 0.02, and substeps 4 (h = 5 ms), the largest step at which the behaviour agrees with a
 0.05 ms reference (tests/test_convergence.py): the hanging height within 1 mm, the Braitenberg
-man's (c = -1.2, s4avg 15) period within 5 % and amplitude within 15 %. At 4 ms the running mode
-is lost (autocorrelation 0.34 instead of 0.93). The integrator does not conserve the floating
-base's linear momentum exactly, an O(h) error that the fast, torque-saturated servo motions
-make large (the running Braitenberg man, hanging in the air, drifts ~3.4 m in 40 s at 2 ms and
-0.3 m at 0.2 ms; bungee_xyz = 1 holds it in place).
+man's (c = -1.2, s4avg 15) period within 5 % (1.06 s at both) and amplitude within 15 % (0.643
+against 0.580: the amplitude grows with the step, 0.614 at 2 ms). This needs the momentum
+projection (docs/physics.md, "Momentum"): without it the free-floating robot's angular momentum
+drifts, and at 4-5 ms a large free-floating motion spun up and diverged.
 The paper's Fig. 1 also averages the sensors over s4avg = 15 control steps, a controller setting.
 """
 import numpy as np
@@ -83,7 +82,7 @@ from taichi_so.params import Param
 
 NAME = "humanoid"
 DOC = __doc__
-RUN_DEFAULTS = {"dt": 0.02, "substeps": 10}
+RUN_DEFAULTS = {"dt": 0.02, "substeps": 4}
 
 PI = np.pi
 

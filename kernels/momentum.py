@@ -1,4 +1,4 @@
-"""Linear-momentum projection of a floating base (docs/physics.md, "Momentum").
+"""Momentum projection of a floating base (docs/physics.md, "Momentum").
 
 Semi-implicit Euler in generalised coordinates conserves the floating system's linear momentum
 P = sum_b m_b v_com,b only to O(h) over a run: the accelerations satisfy dP/dt = F_ext, but the
@@ -10,7 +10,7 @@ linear velocity += dP / M, which adds exactly M dv to P and changes no joint rat
 
 Sums over bodies run from the leaves through each segment's pairwise children tree (Scratch
 mom), so mirrored robots get bitwise mirrored corrections.
-Reads Scratch v, a, com_w; writes Scratch mom.
+Reads Scratch R, v, a, com_w; writes Scratch mom, mom6, inertia3.
 """
 import taichi as ti
 
@@ -63,3 +63,47 @@ def momentum_rate(m: ti.template(), w: ti.template(), e, nb: ti.template()):
         acc = sp.bottom(a) + sp.top(a).cross(x) + sp.top(v).cross(com_velocity(w, e, b))
         w.mom[e, b] = m.mass[e, b] * acc
     return subtree_sum(m, w, e, nb)
+
+
+@ti.func
+def rigid_inertia(m: ti.template(), w: ti.template(), e, b):
+    R = w.R[e, b]
+    return sp.spatial_inertia(m.mass[e, b], w.com_w[e, b], R @ m.inertia[e, b] @ R.transpose())
+
+
+@ti.func
+def subtree_sum6(m: ti.template(), w: ti.template(), e, nb: ti.template()):
+    for i in range(nb):
+        b = nb - 1 - i
+        n = m.child_count[b]
+        if n > 0:
+            cs = m.child_start[b]
+            sp.tree_sum(w.mom6, e, cs, n)
+            sp.tree_sum(w.inertia3, e, cs, n)
+            w.mom6[e, b] = w.mom6[e, b] + w.mom6[e, cs]
+            w.inertia3[e, b] = w.inertia3[e, b] + w.inertia3[e, cs]
+    total = sp.vec6(0.0)
+    total = total + w.mom6[e, 0]
+    I = sp.mat3(0.0)
+    I = I + w.inertia3[e, 0]
+    return total, I
+
+
+@ti.func
+def angular_state(m: ti.template(), w: ti.template(), e, nb: ti.template(), c, rate: ti.template()):
+    """(L_c, I_c) now (rate = 0) or (tau_c, I_c) from the accelerations (rate = 1): the angular
+    momentum about the centre of mass c (relative to the base origin), or the external torque
+    about it, and the composite rotational inertia about c."""
+    for b in range(nb):
+        Ib = rigid_inertia(m, w, e, b)
+        v = w.v[e, b]
+        f = Ib @ v
+        if ti.static(rate):
+            f = Ib @ w.a[e, b] + sp.cross_force(v, f)
+        w.mom6[e, b] = f
+        w.inertia3[e, b] = sp.mat3([[Ib[0, 0], Ib[0, 1], Ib[0, 2]], [Ib[1, 0], Ib[1, 1], Ib[1, 2]],
+                                    [Ib[2, 0], Ib[2, 1], Ib[2, 2]]])
+    h, I_O = subtree_sum6(m, w, e, nb)
+    C = sp.skew(c)
+    I_c = I_O + m.total_mass[e] * (C @ C)           # parallel axes: I_O = I_c - M C C
+    return sp.top(h) - c.cross(sp.bottom(h)), I_c

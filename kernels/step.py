@@ -15,7 +15,7 @@ from .aba import articulated_body
 from .forces import external_forces
 from .integrate import integrate
 from .kinematics import forward_kinematics
-from .momentum import mass_moment, momentum, momentum_rate
+from .momentum import angular_state, mass_moment, momentum, momentum_rate
 from . import rng
 from .sensors import sense, sense_reward
 
@@ -89,20 +89,27 @@ class Engine:
     @ti.func
     def integrate_step(self, e, m: ti.template(), s: ti.template(), w: ti.template(), h):
         """Semi-implicit Euler, then (floating base, momentum_projection = 1) the linear-momentum
-        projection of kernels/momentum.py: P+ = P + h dP/dt and c+ = c + h P+ / M exactly, by a
-        uniform velocity and shift of the robot."""
+        projection of kernels/momentum.py: P+ = P + h dP/dt, c+ = c + h P+ / M and L_c+ = L_c + h tau_c
+        exactly, by a uniform velocity, shift and rotation rate of the robot."""
         nb = ti.static(self.nb)
         if ti.static(self.floating):
             if m.momentum_projection[e] != 0.0:
                 M = m.total_mass[e]
                 target = momentum(m, w, e, nb) + h * momentum_rate(m, w, e, nb)
-                com_target = s.base_pos[e] + mass_moment(m, w, e, nb) / M + h * target / M
+                c = mass_moment(m, w, e, nb) / M
+                com_target = s.base_pos[e] + c + h * target / M
+                L, _ = angular_state(m, w, e, nb, c, False)
+                tau, _ = angular_state(m, w, e, nb, c, True)
+                L_target = L + h * tau
                 integrate(s, w, e, nb, self.floating, h)
                 forward_kinematics(m, s, w, e, nb)
                 dv = (target - momentum(m, w, e, nb)) / M
+                c = mass_moment(m, w, e, nb) / M
+                L, I_c = angular_state(m, w, e, nb, c, False)
+                dw = I_c.inverse() @ (L_target - L)
                 v = s.base_vel[e]
-                s.base_vel[e] = sp.join(sp.top(v), sp.bottom(v) + dv)
-                s.base_pos[e] = com_target - mass_moment(m, w, e, nb) / M
+                s.base_vel[e] = sp.join(sp.top(v) + dw, sp.bottom(v) + dv + c.cross(dw))
+                s.base_pos[e] = com_target - c
             else:
                 integrate(s, w, e, nb, self.floating, h)
         else:

@@ -1,8 +1,8 @@
 """HUMANOID (robots_spec.md section 4): structure, exact mirror symmetry, rest on the bungee,
 servo response, stability under random commands, and the Braitenberg man (paper Sect. 3.2).
 
-Runs use the body's RUN_DEFAULTS, dt = 0.02 (LPZRobots: step 0.01 x controlinterval 2) and 10
-substeps (h = 2 ms; its convergence is tests/test_convergence.py's).
+Runs use the body's RUN_DEFAULTS, dt = 0.02 (LPZRobots: step 0.01 x controlinterval 2) and 4
+substeps (h = 5 ms; its convergence is tests/test_convergence.py's).
 Two batch shapes are compiled: the bungee body and the fixed-trunk body, each with 2 envs and
 the "fixed" controller.
 """

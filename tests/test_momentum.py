@@ -17,15 +17,38 @@ def _com(sim):
 
 
 def test_free_floating_humanoid_keeps_its_centre_of_mass():
-    """No gravity, no ground, no rope; every servo driven by a sine for 10 s at the default 2 ms
-    step. Env 0 projects (the default), env 1 does not."""
-    sim = ts.Simulation("humanoid", envs=2, controller="sine", params={**FREE, "momentum_projection": [1, 0]})
+    """No gravity, no ground, no rope; every servo driven by a sine for 10 s at 2 ms. Env 0
+    projects (the default), env 1 does not."""
+    sim = ts.Simulation("humanoid", envs=2, controller="sine",
+                        params={**FREE, "momentum_projection": [1, 0], "substeps": 10})
     c0 = _com(sim)
     sim.run(seconds=10.0, record=())
     drift = np.linalg.norm(_com(sim) - c0, axis=1)
     assert not sim.diverged
     assert drift[0] < 1e-10
     assert drift[1] > 1e-2          # plain Euler: about 0.3 m in 10 s here
+
+
+def test_free_floating_humanoid_at_5ms_keeps_its_angular_momentum_and_stays_finite():
+    """The same motion for 120 s at 5 ms: without the projection the angular momentum drifts, the
+    robot spins up and the run diverges (at 79 s here); with it the robot stays finite and its
+    angular momentum about the centre of mass stays 0 to rounding."""
+    sim = ts.Simulation("humanoid", envs=2, controller="sine",
+                        params={**FREE, "momentum_projection": [1, 0], "substeps": 4})
+    sim.run(seconds=120.0, record=())
+    assert list(sim.diverged) == [1]
+    s = sim.snapshot()
+    R, p = sim.body_poses()
+    m = sim.model.arrays
+    c = _com(sim)[0] - s["base_pos"][0]
+    L = np.zeros(3)
+    for b in range(sim.model.nb):
+        cb = p[0, b] - s["base_pos"][0] + R[0, b] @ m["com"][0, b]
+        I = R[0, b] @ m["inertia"][0, b] @ R[0, b].T
+        om = sim.fields.scratch.v.to_numpy()[0, b, :3]
+        vo = sim.fields.scratch.v.to_numpy()[0, b, 3:]
+        L += I @ om + m["mass"][0, b] * np.cross(cb - c, vo + np.cross(om, cb))
+    assert np.abs(L).max() < 1e-9
 
 
 def test_momentum_follows_gravity_exactly_in_free_fall():
