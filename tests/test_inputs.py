@@ -90,8 +90,9 @@ def test_bad_snapshot_file(tmp_path):
 
 
 def test_diverging_env_is_frozen_and_reported_while_others_go_on():
-    # env 1: a 1 g ball on a rope of 1e9 N/m at h = 1 ms (h^2 k / m = 1e6): the explicit spring explodes
-    params = {"mass": [1.0, 0.001], "rope_k": [0.0, 1e9], "height": [0.05, 2.5]}
+    # env 1: a 1 g ball on a rope of 1e9 N/m at h = 1 ms (h^2 k / m = 1e6), with the rope's law
+    # explicit (contact_implicit 0): the spring explodes (implicit, it would not)
+    params = {"mass": [1.0, 0.001], "rope_k": [0.0, 1e9], "height": [0.05, 2.5], "contact_implicit": [1.0, 0.0]}
     sim = ts.Simulation("sphere", envs=2, controller="constant", params=params)
     with pytest.warns(RuntimeWarning, match=r"env 1 diverged \(non-finite state or motor output\) at control step \d+"):
         out = sim.run(steps=300, record=("base",))

@@ -315,7 +315,8 @@ def test_new_rules_are_bitwise_mirror_equivariant(rule, n, m, sign):
 
 @pytest.mark.parametrize("rule", ["pimax", "dep"])
 def test_new_rules_in_the_simulation_set_params_and_symmetry(rule, tmp_path):
-    p = {"h_init": 0.2, **({"eps": 0.01} if rule == "pimax" else {})}   # PiMax's default 0.001 is slow
+    # the physics step this plumbing test was written at (TWOWHEELED once needed 64 substeps)
+    p = {"h_init": 0.2, "substeps": 64, **({"eps": 0.01} if rule == "pimax" else {})}   # PiMax's default 0.001 is slow
     sim = ts.Simulation("twowheeled", envs=1, controller=rule, params=p)
     s = sim.snapshot()
     s["base_vel"][0] = [0.0, 0.7, 0.0, 1.2, 0.0, -0.1]
@@ -330,7 +331,10 @@ def test_new_rules_in_the_simulation_set_params_and_symmetry(rule, tmp_path):
     out = sim.run(steps=50)
     assert np.array_equal(out["C"], np.broadcast_to(s["ctrl_C"], out["C"].shape))
     sim.set_params({"learning": 1})
-    assert not np.array_equal(sim.run(steps=20)["C"][-1], s["ctrl_C"])
+    sim.run(steps=20)
+    after = sim.snapshot()
+    # learning resumed: C or h moved (a normalised DEP C can sit still while h learns)
+    assert not (np.array_equal(after["ctrl_C"], s["ctrl_C"]) and np.array_equal(after["ctrl_h"], s["ctrl_h"]))
     sim.save(tmp_path / "s.npz")
     other = ts.Simulation.load(tmp_path / "s.npz")
     a, b = sim.run(steps=30), other.run(steps=30)
