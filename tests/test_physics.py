@@ -66,9 +66,10 @@ def _at_origin(s, e):
     return np.concatenate([w, vp - np.cross(w, s["base_pos"][e])])
 
 
-def _top_drift(substeps):
+def _top_drift(substeps, projection=1):
     from reference_dynamics import momentum
-    sim = ts.Simulation("top", controller="constant", params={"gravity": 0.0, "substeps": substeps})
+    sim = ts.Simulation("top", controller="constant",
+                        params={"gravity": 0.0, "substeps": substeps, "momentum_projection": projection})
     s = sim.snapshot()
     w = np.array([0.3, 4.0, 0.2])   # near the unstable middle axis: a tumbling top
     s["base_vel"][0] = np.concatenate([w, np.zeros(3)])   # the base origin (= centre of mass) at rest
@@ -88,10 +89,12 @@ def _top_drift(substeps):
 
 
 def test_free_asymmetric_top_conserves_angular_momentum():
-    """Torque-free: the angular momentum error of semi-implicit Euler is first order in h."""
-    coarse, fine = _top_drift(10), _top_drift(100)      # h = 1 ms and 0.1 ms
+    """Torque-free: plain semi-implicit Euler's angular momentum error is first order in h; the
+    momentum projection (the default, kernels/momentum.py) holds it to rounding."""
+    coarse, fine = _top_drift(10, 0), _top_drift(100, 0)      # h = 1 ms and 0.1 ms
     assert fine < 5e-4
     assert 5.0 < coarse / fine < 20.0, (coarse, fine)
+    assert _top_drift(10) < 1e-12
 
 
 @pytest.mark.parametrize("floating", [1, 0])
