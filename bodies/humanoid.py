@@ -67,12 +67,13 @@ plastic (body_*); the paper's ground ("Env Normal") is the run params ground_rou
 ground_slip 0, ground_hardness 10, ground_elasticity 0.95.
 
 Run settings (RUN_DEFAULTS): LPZRobots' humanoid sims step 0.01 s with controlinterval 2, i.e.
-dt = 0.02, and substeps 4 (h = 5 ms), the largest step at which the behaviour agrees with a
-0.05 ms reference (tests/test_convergence.py): the hanging height within 1 mm, the Braitenberg
-man's (c = -1.2, s4avg 15) period within 5 % (1.06 s at both) and amplitude within 15 % (0.643
-against 0.580: the amplitude grows with the step, 0.614 at 2 ms). This needs the momentum
-projection (docs/physics.md, "Momentum"): without it the free-floating robot's angular momentum
-drifts, and at 4-5 ms a large free-floating motion spun up and diverged.
+dt = 0.02, and substeps 10 (h = 2 ms). Against a 0.05 ms reference (tests/test_convergence.py)
+the hanging height agrees within 1 mm and the Braitenberg man (c = -1.2, s4avg 15) keeps its
+period (1.06 s) with its amplitude within 15 % up to 5 ms (0.614 at 2 ms, 0.643 at 5 ms against
+0.580), but at 5 ms random commands drive a joint 0.22 rad past its stop (tests/test_humanoid.py
+allows 0.05): a stop engages only once crossed, and a joint at ~20 rad/s crosses 0.1 rad in one
+5 ms step. 2 ms passes both. The momentum projection (docs/physics.md, "Momentum") is what keeps
+the free-floating robot from spinning up and diverging at 4-5 ms.
 The paper's Fig. 1 also averages the sensors over s4avg = 15 control steps, a controller setting.
 """
 import numpy as np
@@ -82,7 +83,7 @@ from taichi_so.params import Param
 
 NAME = "humanoid"
 DOC = __doc__
-RUN_DEFAULTS = {"dt": 0.02, "substeps": 4}
+RUN_DEFAULTS = {"dt": 0.02, "substeps": 10}
 
 PI = np.pi
 
