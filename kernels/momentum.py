@@ -24,19 +24,19 @@ def com_velocity(w: ti.template(), e, b):
 
 
 @ti.func
-def subtree_sum(m: ti.template(), w: ti.template(), e, nb: ti.template()):
-    """The sum over all bodies of w.mom[e, b] (leaves first, children by the tree), as a value:
-    a ti.func that returns the field element w.mom[e, 0] itself hands back a reference, which
-    the next function that writes w.mom changes."""
+def subtree_sum(m: ti.template(), buf: ti.template(), e, nb: ti.template()):
+    """The sum over all bodies of buf[e, b] (leaves first, children by the tree), as a value:
+    a ti.func that returns the field element buf[e, 0] itself hands back a reference, which
+    the next function that writes buf changes."""
     for i in range(nb):
         b = nb - 1 - i
         n = m.child_count[b]
         if n > 0:
             cs = m.child_start[b]
-            sp.tree_sum(w.mom, e, cs, n)
-            w.mom[e, b] = w.mom[e, b] + w.mom[e, cs]
-    total = sp.vec3(0.0)
-    total = total + w.mom[e, 0]       # a local copy, loaded here
+            sp.tree_sum(buf, e, cs, n)
+            buf[e, b] = buf[e, b] + buf[e, cs]
+    total = buf[e, 0] * 0.0
+    total = total + buf[e, 0]       # a local copy, loaded here
     return total
 
 
@@ -44,7 +44,7 @@ def subtree_sum(m: ti.template(), w: ti.template(), e, nb: ti.template()):
 def momentum(m: ti.template(), w: ti.template(), e, nb: ti.template()):
     for b in range(nb):
         w.mom[e, b] = m.mass[e, b] * com_velocity(w, e, b)
-    return subtree_sum(m, w, e, nb)
+    return subtree_sum(m, w.mom, e, nb)
 
 
 @ti.func
@@ -52,7 +52,7 @@ def mass_moment(m: ti.template(), w: ti.template(), e, nb: ti.template()):
     """sum_b m_b com_b, relative to the base origin."""
     for b in range(nb):
         w.mom[e, b] = m.mass[e, b] * w.com_w[e, b]
-    return subtree_sum(m, w, e, nb)
+    return subtree_sum(m, w.mom, e, nb)
 
 
 @ti.func
@@ -62,7 +62,7 @@ def momentum_rate(m: ti.template(), w: ti.template(), e, nb: ti.template()):
         a, v, x = w.a[e, b], w.v[e, b], w.com_w[e, b]
         acc = sp.bottom(a) + sp.top(a).cross(x) + sp.top(v).cross(com_velocity(w, e, b))
         w.mom[e, b] = m.mass[e, b] * acc
-    return subtree_sum(m, w, e, nb)
+    return subtree_sum(m, w.mom, e, nb)
 
 
 @ti.func
@@ -72,38 +72,21 @@ def rigid_inertia(m: ti.template(), w: ti.template(), e, b):
 
 
 @ti.func
-def subtree_sum6(m: ti.template(), w: ti.template(), e, nb: ti.template()):
-    for i in range(nb):
-        b = nb - 1 - i
-        n = m.child_count[b]
-        if n > 0:
-            cs = m.child_start[b]
-            sp.tree_sum(w.mom6, e, cs, n)
-            sp.tree_sum(w.inertia3, e, cs, n)
-            w.mom6[e, b] = w.mom6[e, b] + w.mom6[e, cs]
-            w.inertia3[e, b] = w.inertia3[e, b] + w.inertia3[e, cs]
-    total = sp.vec6(0.0)
-    total = total + w.mom6[e, 0]
-    I = sp.mat3(0.0)
-    I = I + w.inertia3[e, 0]
-    return total, I
-
-
-@ti.func
-def angular_state(m: ti.template(), w: ti.template(), e, nb: ti.template(), c, rate: ti.template()):
-    """(L_c, I_c) now (rate = 0) or (tau_c, I_c) from the accelerations (rate = 1): the angular
-    momentum about the centre of mass c (relative to the base origin), or the external torque
-    about it, and the composite rotational inertia about c."""
+def angular_state(m: ti.template(), w: ti.template(), e, nb: ti.template(), c, h):
+    """(L_c + h tau_c, I_c): the angular momentum about the centre of mass c (relative to the base
+    origin) plus h times the external torque about it (from the accelerations; h = 0: L_c alone),
+    and the composite rotational inertia about c."""
     for b in range(nb):
         Ib = rigid_inertia(m, w, e, b)
         v = w.v[e, b]
         f = Ib @ v
-        if ti.static(rate):
-            f = Ib @ w.a[e, b] + sp.cross_force(v, f)
+        if h != 0.0:
+            f = f + h * (Ib @ w.a[e, b] + sp.cross_force(v, f))
         w.mom6[e, b] = f
         w.inertia3[e, b] = sp.mat3([[Ib[0, 0], Ib[0, 1], Ib[0, 2]], [Ib[1, 0], Ib[1, 1], Ib[1, 2]],
                                     [Ib[2, 0], Ib[2, 1], Ib[2, 2]]])
-    h, I_O = subtree_sum6(m, w, e, nb)
+    hO = subtree_sum(m, w.mom6, e, nb)
+    I_O = subtree_sum(m, w.inertia3, e, nb)
     C = sp.skew(c)
     I_c = I_O + m.total_mass[e] * (C @ C)           # parallel axes: I_O = I_c - M C C
-    return sp.top(h) - c.cross(sp.bottom(h)), I_c
+    return sp.top(hO) - c.cross(sp.bottom(hO)), I_c

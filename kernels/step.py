@@ -88,7 +88,7 @@ class Engine:
 
     @ti.func
     def integrate_step(self, e, m: ti.template(), s: ti.template(), w: ti.template(), h):
-        """Semi-implicit Euler, then (floating base, momentum_projection = 1) the linear-momentum
+        """Semi-implicit Euler, then (floating base, momentum_projection = 1) the momentum
         projection of kernels/momentum.py: P+ = P + h dP/dt, c+ = c + h P+ / M and L_c+ = L_c + h tau_c
         exactly, by a uniform velocity, shift and rotation rate of the robot."""
         nb = ti.static(self.nb)
@@ -98,14 +98,12 @@ class Engine:
                 target = momentum(m, w, e, nb) + h * momentum_rate(m, w, e, nb)
                 c = mass_moment(m, w, e, nb) / M
                 com_target = s.base_pos[e] + c + h * target / M
-                L, _ = angular_state(m, w, e, nb, c, False)
-                tau, _ = angular_state(m, w, e, nb, c, True)
-                L_target = L + h * tau
+                L_target, _ = angular_state(m, w, e, nb, c, h)      # L + h tau in one pass
                 integrate(s, w, e, nb, self.floating, h)
                 forward_kinematics(m, s, w, e, nb)
                 dv = (target - momentum(m, w, e, nb)) / M
                 c = mass_moment(m, w, e, nb) / M
-                L, I_c = angular_state(m, w, e, nb, c, False)
+                L, I_c = angular_state(m, w, e, nb, c, 0.0)
                 dw = I_c.inverse() @ (L_target - L)
                 v = s.base_vel[e]
                 s.base_vel[e] = sp.join(sp.top(v) + dw, sp.bottom(v) + dv + c.cross(dw))
