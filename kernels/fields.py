@@ -9,6 +9,7 @@ that `Fields.destroy` frees.
 import taichi as ti
 
 from . import spatial as sp
+from .momentum import totals_t
 
 
 @ti.data_oriented
@@ -158,9 +159,7 @@ class Fields(Allocator):
         w.Ia = self.per_env(sp.mat6, nb_)
         for name in ("D", "u", "tau", "dimp", "qdd", "act_tau", "act_dimp", "act_cap"):
             setattr(w, name, self.per_env(ti.f64, nb_))
-        w.mom = self.per_env(sp.vec3, nb_)     # per-body momentum terms (kernels/momentum.py)
-        w.mom6 = self.per_env(sp.vec6, nb_)
-        w.inertia3 = self.per_env(sp.mat3, nb_)
+        w.mom = self.per_env(totals_t, nb_)    # per-body momentum terms (kernels/momentum.py)
         w.wc = self.per_env(sp.vec6, nc_)
         w.wcI = self.per_env(sp.mat6, nc_)     # contact impedances h J^T B J (kernels/forces.py)
         io.reward = self.per_env(ti.f64)

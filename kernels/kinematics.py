@@ -8,12 +8,33 @@ lies on the mirror plane, so mirror exactness is kept.
 R_b = R_parent J_b Rot(k_b, q_b) (revolute) or R_parent J_b (prismatic), where J_b is the
 fixed parent-to-child rotation at q = 0 and k_b the joint axis; body frames sit at their
 joints. Writes Scratch R, p, com_w, S, v, c and IA (= the body's own spatial inertia).
+`velocities` recomputes only v and c, for a new base velocity at unchanged poses (the momentum
+projection's), with the same operations as the full pass, so both give the same bits.
 """
 import taichi as ti
 
 from . import spatial as sp
 
 REVOLUTE = 1
+
+
+@ti.func
+def joint_velocity(w: ti.template(), e, parent, S, qd):
+    """(v, c): a body's spatial velocity and its velocity-product acceleration v x (S qd)."""
+    vj = S * qd
+    v = w.v[e, parent] + vj
+    return v, sp.cross_motion(v, vj)
+
+
+@ti.func
+def velocities(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template()):
+    """Scratch v and c from the base velocity and joint rates, at the poses (Scratch S) of the
+    last forward_kinematics."""
+    w.v[e, 0] = s.base_vel[e]
+    for b in range(1, nb):
+        v, cb = joint_velocity(w, e, m.parent[b], w.S[e, b], s.qd[e, b])
+        w.v[e, b] = v
+        w.c[e, b] = cb
 
 
 @ti.func
@@ -43,10 +64,9 @@ def forward_kinematics(m: ti.template(), s: ti.template(), w: ti.template(), e, 
                 R = Rl @ J
                 p = w.p[e, lam] + Rl @ (m.joint_anchor[e, b] + (J @ k) * qb)
                 S = sp.join(sp.vec3(0.0), a)
-            vj = S * qdb
-            v = w.v[e, lam] + vj
+            v, cb = joint_velocity(w, e, lam, S, qdb)
             w.S[e, b] = S
-            w.c[e, b] = sp.cross_motion(v, vj)
+            w.c[e, b] = cb
         w.R[e, b] = R
         w.p[e, b] = p
         w.v[e, b] = v

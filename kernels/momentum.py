@@ -1,26 +1,35 @@
 """Momentum projection of a floating base (docs/physics.md, "Momentum").
 
-Semi-implicit Euler in generalised coordinates conserves the floating system's linear momentum
-P = sum_b m_b v_com,b only to O(h) over a run: the accelerations satisfy dP/dt = F_ext, but the
-positions advance with the new velocities and P depends on them. The projection makes the
-discrete momentum follow its own balance exactly: after the step P+ = P + h dP/dt, with dP/dt
-= sum_b m_b a_com,b from the ABA accelerations (which include every external and implicit
-contact force). The difference is removed by a uniform velocity of the whole robot (the base's
-linear velocity += dP / M, which adds exactly M dv to P and changes no joint rate).
+Semi-implicit Euler in generalised coordinates conserves a floating system's momentum only to
+O(h) over a run: the accelerations satisfy the momentum balance, but the positions advance with
+the new velocities and the momentum depends on them. The projection makes the discrete momentum
+follow its own balance exactly. With the totals before the step (spatial momentum h_O about the
+base origin, its rate dh_O/dt = sum_b (I_b a_b + v_b x* I_b v_b) from the ABA accelerations,
+which include every external and implicit contact force, and the centre of mass c):
+  P+ = P + h dP/dt,   c+ = c + h P+ / M,   L_c+ = L_c + h tau_c.
+After the step the differences are removed by a uniform velocity dv = dP / M (adds M dv to P),
+a uniform shift of the base (moves c) and a uniform rotation rate dw = I_c^-1 dL about the
+centre of mass (changes neither P nor any joint rate).
 
-Sums over bodies run from the leaves through each segment's pairwise children tree (Scratch
-mom), so mirrored robots get bitwise mirrored corrections.
-Reads Scratch R, v, a, com_w; writes Scratch mom, mom6, inertia3.
+All three totals of the system (h_O, M c, the rotational inertia about O) come from one pass
+over the bodies and one sum from the leaves through each segment's pairwise children tree
+(Scratch mom), so mirrored robots get bitwise mirrored corrections.
+Reads Scratch R, v, a, com_w, IA; writes Scratch mom.
 """
 import taichi as ti
 
 from . import spatial as sp
 
+N_TOTALS = 15   # Scratch mom: h_O (6) | sum m_b com_b (3) | rotational inertia about O (xx yy zz xy xz yz)
+totals_t = ti.types.vector(N_TOTALS, ti.f64)
+
 
 @ti.func
-def com_velocity(w: ti.template(), e, b):
-    v = w.v[e, b]
-    return sp.bottom(v) + sp.top(v).cross(w.com_w[e, b])
+def rigid_inertia(m: ti.template(), w: ti.template(), e, b):
+    """Body b's spatial inertia about the base origin (what forward kinematics writes into
+    Scratch IA before contact impedances are added to it)."""
+    R = w.R[e, b]
+    return sp.spatial_inertia(m.mass[e, b], w.com_w[e, b], R @ m.inertia[e, b] @ R.transpose())
 
 
 @ti.func
@@ -41,52 +50,31 @@ def subtree_sum(m: ti.template(), buf: ti.template(), e, nb: ti.template()):
 
 
 @ti.func
-def momentum(m: ti.template(), w: ti.template(), e, nb: ti.template()):
+def system_totals(m: ti.template(), w: ti.template(), e, nb: ti.template(), h, fresh_inertia: ti.template()):
+    """[h_O + h dh_O/dt | sum m_b com_b | I_O] over all bodies (h = 0: the momentum alone).
+    fresh_inertia: Scratch IA holds the rigid inertias (right after forward kinematics), else
+    they are recomputed (after ABA, IA also carries contact impedances)."""
     for b in range(nb):
-        w.mom[e, b] = m.mass[e, b] * com_velocity(w, e, b)
-    return subtree_sum(m, w.mom, e, nb)
-
-
-@ti.func
-def mass_moment(m: ti.template(), w: ti.template(), e, nb: ti.template()):
-    """sum_b m_b com_b, relative to the base origin."""
-    for b in range(nb):
-        w.mom[e, b] = m.mass[e, b] * w.com_w[e, b]
-    return subtree_sum(m, w.mom, e, nb)
-
-
-@ti.func
-def momentum_rate(m: ti.template(), w: ti.template(), e, nb: ti.template()):
-    """sum_b m_b a_com,b: the classical acceleration of a body point x is J(x) a + w x v_x."""
-    for b in range(nb):
-        a, v, x = w.a[e, b], w.v[e, b], w.com_w[e, b]
-        acc = sp.bottom(a) + sp.top(a).cross(x) + sp.top(v).cross(com_velocity(w, e, b))
-        w.mom[e, b] = m.mass[e, b] * acc
-    return subtree_sum(m, w.mom, e, nb)
-
-
-@ti.func
-def rigid_inertia(m: ti.template(), w: ti.template(), e, b):
-    R = w.R[e, b]
-    return sp.spatial_inertia(m.mass[e, b], w.com_w[e, b], R @ m.inertia[e, b] @ R.transpose())
-
-
-@ti.func
-def angular_state(m: ti.template(), w: ti.template(), e, nb: ti.template(), c, h):
-    """(L_c + h tau_c, I_c): the angular momentum about the centre of mass c (relative to the base
-    origin) plus h times the external torque about it (from the accelerations; h = 0: L_c alone),
-    and the composite rotational inertia about c."""
-    for b in range(nb):
-        Ib = rigid_inertia(m, w, e, b)
+        Ib = w.IA[e, b]
+        if ti.static(not fresh_inertia):
+            Ib = rigid_inertia(m, w, e, b)
         v = w.v[e, b]
         f = Ib @ v
         if h != 0.0:
             f = f + h * (Ib @ w.a[e, b] + sp.cross_force(v, f))
-        w.mom6[e, b] = f
-        w.inertia3[e, b] = sp.mat3([[Ib[0, 0], Ib[0, 1], Ib[0, 2]], [Ib[1, 0], Ib[1, 1], Ib[1, 2]],
-                                    [Ib[2, 0], Ib[2, 1], Ib[2, 2]]])
-    hO = subtree_sum(m, w.mom6, e, nb)
-    I_O = subtree_sum(m, w.inertia3, e, nb)
+        mc = m.mass[e, b] * w.com_w[e, b]
+        w.mom[e, b] = totals_t(f[0], f[1], f[2], f[3], f[4], f[5], mc[0], mc[1], mc[2],
+                               Ib[0, 0], Ib[1, 1], Ib[2, 2], Ib[0, 1], Ib[0, 2], Ib[1, 2])
+    return subtree_sum(m, w.mom, e, nb)
+
+
+@ti.func
+def about_com(t, M):
+    """(P, c, L_c, I_c) from system totals t: linear momentum, centre of mass relative to the
+    base origin, angular momentum and rotational inertia about the centre of mass."""
+    P = sp.vec3(t[3], t[4], t[5])
+    c = sp.vec3(t[6], t[7], t[8]) / M
+    L = sp.vec3(t[0], t[1], t[2]) - c.cross(P)
+    I_O = sp.mat3([[t[9], t[12], t[13]], [t[12], t[10], t[14]], [t[13], t[14], t[11]]])
     C = sp.skew(c)
-    I_c = I_O + m.total_mass[e] * (C @ C)           # parallel axes: I_O = I_c - M C C
-    return sp.top(hO) - c.cross(sp.bottom(hO)), I_c
+    return P, c, L, I_O + M * (C @ C)           # parallel axes: I_O = I_c - M C C

@@ -2,7 +2,8 @@
 
 Per control step and env (serial inside the env's thread):
   substep 0: forward kinematics -> sensors -> controller -> motor targets
-  each substep: forward kinematics, external forces, joint torques, ABA, integration
+  each substep: forward kinematics (kept from the last substep where the momentum projection
+  already computed it for the current state), external forces, joint torques, ABA, integration
   then: step counter, divergence check (an env with a non-finite state or motor output is
   frozen), recording.
 The only parallel loop is over envs, and nothing in it writes another env's data.
@@ -14,8 +15,8 @@ from .actuators import joint_torques, motor_targets
 from .aba import articulated_body
 from .forces import external_forces
 from .integrate import integrate
-from .kinematics import forward_kinematics
-from .momentum import angular_state, mass_moment, momentum, momentum_rate
+from .kinematics import forward_kinematics, velocities
+from .momentum import about_com, system_totals
 from . import rng
 from .sensors import sense, sense_reward
 
@@ -90,28 +91,31 @@ class Engine:
     def integrate_step(self, e, m: ti.template(), s: ti.template(), w: ti.template(), h):
         """Semi-implicit Euler, then (floating base, momentum_projection = 1) the momentum
         projection of kernels/momentum.py: P+ = P + h dP/dt, c+ = c + h P+ / M and L_c+ = L_c + h tau_c
-        exactly, by a uniform velocity, shift and rotation rate of the robot."""
+        exactly, by a uniform velocity, shift and rotation rate of the robot. Returns 1 when
+        Scratch holds the kinematics of the new state (the projection ran forward kinematics),
+        so the next substep need not."""
         nb = ti.static(self.nb)
+        fresh = 0
         if ti.static(self.floating):
             if m.momentum_projection[e] != 0.0:
                 M = m.total_mass[e]
-                target = momentum(m, w, e, nb) + h * momentum_rate(m, w, e, nb)
-                c = mass_moment(m, w, e, nb) / M
-                com_target = s.base_pos[e] + c + h * target / M
-                L_target, _ = angular_state(m, w, e, nb, c, h)      # L + h tau in one pass
+                P_target, c, L_target, _ = about_com(system_totals(m, w, e, nb, h, False), M)
+                com_target = s.base_pos[e] + c + h * P_target / M
                 integrate(s, w, e, nb, self.floating, h)
                 forward_kinematics(m, s, w, e, nb)
-                dv = (target - momentum(m, w, e, nb)) / M
-                c = mass_moment(m, w, e, nb) / M
-                L, I_c = angular_state(m, w, e, nb, c, 0.0)
+                P, c, L, I_c = about_com(system_totals(m, w, e, nb, 0.0, True), M)
+                dv = (P_target - P) / M
                 dw = I_c.inverse() @ (L_target - L)
                 v = s.base_vel[e]
                 s.base_vel[e] = sp.join(sp.top(v) + dw, sp.bottom(v) + dv + c.cross(dw))
                 s.base_pos[e] = com_target - c
+                velocities(m, s, w, e, nb)
+                fresh = 1
             else:
                 integrate(s, w, e, nb, self.floating, h)
         else:
             integrate(s, w, e, nb, self.floating, h)
+        return fresh
 
     @ti.func
     def advance_env(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(),
@@ -119,13 +123,15 @@ class Engine:
         nb, ns, nm, nr = ti.static(self.nb, self.ns, self.nm, self.nr)
         h = dt / n_sub
         slot = 0
+        fresh = 0          # Scratch holds the current state's kinematics (kept from the last substep)
         for t in range(n_ctrl):
             if s.frozen[e] == 0:
                 if ti.static(self.map_n > 0):
                     self.map_world_step(e, m, s, io, w, dt)
                 else:
                     for k in range(n_sub):
-                        forward_kinematics(m, s, w, e, nb)
+                        if fresh == 0:
+                            forward_kinematics(m, s, w, e, nb)
                         if k == 0:
                             sense(m, s, io, w, e, ns)
                             sense_reward(m, s, io, w, e, self.reward_kind, self.reward_seg)
@@ -134,7 +140,7 @@ class Engine:
                         external_forces(m, s, w, e, nb, nr, h)
                         joint_torques(m, s, io, w, e, nb, h)
                         articulated_body(m, w, e, nb, self.floating)
-                        self.integrate_step(e, m, s, w, h)
+                        fresh = self.integrate_step(e, m, s, w, h)
                 s.step[e] = s.step[e] + 1
                 if self.diverged(e, s):
                     s.frozen[e] = 1
