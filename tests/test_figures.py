@@ -134,7 +134,8 @@ def test_fig4_other_controller_or_protocol_smoke(controller, protocol, tmp_path)
 def test_every_figure_has_a_smoke_test():
     from taichi_so import figures
 
-    tested = set(TWOWHEELED_FIGURES) | {"fig3_elastic_ground", "autistic_vehicle", "bodies", "claims_table"}
+    tested = set(TWOWHEELED_FIGURES) | {"fig3_elastic_ground", "autistic_vehicle", "bodies", "claims_table",
+                                        "fig1_braitenberg_man"}
     assert set(figures.names()) == tested
 
 
@@ -165,3 +166,43 @@ def test_claims_table_aligns_the_rules(tmp_path):
     assert "dep: R1 = plain" in text and (tmp_path / "claims_table.md").exists()
     with pytest.raises(SystemExit, match="no figure JSON"):
         claims_table.main(["--dir", str(tmp_path), "--protocol", "noisy"])
+
+
+def test_fig1_braitenberg_man_smoke(tmp_path):
+    """The Braitenberg man's three phases in short: the numbers behind every claim are there, and
+    the smoke run already separates the couplings: c = -1.2 moves with a period near 1 s, c > 0
+    rests (largest sensor std below the fixed-point bound)."""
+    from taichi_so.figures import _modes, fig1_braitenberg_man as fig1
+
+    res = fig1.main(["--smoke", "--out", str(tmp_path)])
+    assert (tmp_path / "fig1_braitenberg_man.png").exists() and (tmp_path / "fig1_braitenberg_man.json").exists()
+    assert set(res["claims"]) == {"rmp", "positive", "decay", "resume", "c_crit"}
+    for k in ("rmp", "positive", "decay", "resume"):
+        assert 0 <= res["claims"][k]["holds"] <= res["claims"][k]["of"] == res["seeds"] == 2
+    run, rest = res["by_c"]["-1.2"]["hang"], res["by_c"]["0.6"]["hang"]
+    assert run["amplitude"] > _modes.RUNNING["amplitude"] and 0.5 < run["period"] < 2.0
+    assert rest["rest"] == 2 and rest["amplitude"] < _modes.REST
+    assert not res["diverged"] and res["setting"]["substeps"] * 0.002 == pytest.approx(res["setting"]["dt"])
+
+
+def test_running_pattern_reads_phases_and_periods_of_synthetic_signals():
+    """_modes on sines of period 1 s: the period, anti-phase (+-180 deg) and in-phase (0) pairs,
+    the RMP test passes only with every pair in anti-phase, and flat signals are rest."""
+    import numpy as np
+
+    from taichi_so.figures import _modes
+
+    dt, T = 0.02, 1000
+    t = np.arange(T) * dt
+    names = ["hip_l_a1", "hip_r_a1", "knee_l", "knee_r", "shoulder_l_a2", "shoulder_r_a2"]
+    sign = {"hip_l_a1": 1, "hip_r_a1": -1, "knee_l": 1, "knee_r": -1, "shoulder_l_a2": -1, "shoulder_r_a2": 1}
+    x = np.zeros((T, 3, len(names)))
+    for i, n in enumerate(names):
+        x[:, 0, i] = 0.5 * sign[n] * np.sin(2 * np.pi * t)          # env 0: the running relations
+        x[:, 1, i] = 0.5 * np.sin(2 * np.pi * t)                    # env 1: everything in phase
+    x[:, 2] = 0.01 * np.sin(2 * np.pi * t)[:, None]                 # env 2: a tiny motion
+    r = _modes.running_pattern(x, dt, names)
+    assert r["period"][:2] == pytest.approx([1.0, 1.0], abs=dt) and r["acf"][0] > 0.95
+    assert abs(r["phases"]["hip_l_a1/hip_r_a1"][0]) == pytest.approx(180.0, abs=1e-6)
+    assert r["phases"]["hip_l_a1/hip_r_a1"][1] == pytest.approx(0.0, abs=1e-6)
+    assert r["running"].tolist() == [True, False, False] and r["rest"].tolist() == [False, False, True]
