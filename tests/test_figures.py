@@ -135,7 +135,7 @@ def test_every_figure_has_a_smoke_test():
     from taichi_so import figures
 
     tested = set(TWOWHEELED_FIGURES) | {"fig3_elastic_ground", "autistic_vehicle", "bodies", "claims_table",
-                                        "fig1_braitenberg_man"}
+                                        "fig1_braitenberg_man"} | set(HUMANOID_LEARNING)
     assert set(figures.names()) == tested
 
 
@@ -206,3 +206,30 @@ def test_running_pattern_reads_phases_and_periods_of_synthetic_signals():
     assert abs(r["phases"]["hip_l_a1/hip_r_a1"][0]) == pytest.approx(180.0, abs=1e-6)
     assert r["phases"]["hip_l_a1/hip_r_a1"][1] == pytest.approx(0.0, abs=1e-6)
     assert r["running"].tolist() == [True, False, False] and r["rest"].tolist() == [False, False, True]
+
+
+HUMANOID_LEARNING = {"fig8_bungee_least_biased": ("emerges", "together", "symmetric"),
+                     "fig9_fixed_trunk_back_joint": ("emerges", "collective"),
+                     "fig10_yaw_sensor": ("loops", "symmetric")}
+
+
+@pytest.mark.parametrize("name", sorted(HUMANOID_LEARNING))
+def test_humanoid_learning_figure_smoke(name, tmp_path):
+    """ULR, 2 seeds, 60 s: every claim of both rate conditions is counted, the window's numbers
+    are finite, and the mirror defect of these still nearly symmetric starts is small."""
+    import math
+
+    from taichi_so import figures
+
+    res = figures.load(name).main(["--smoke", "--out", str(tmp_path)])
+    assert (tmp_path / f"{name}_ulr.png").exists() and (tmp_path / f"{name}_ulr.json").exists()
+    conds = res["by_rule"]["ulr"]
+    assert set(conds) == {"eps=0.001", "eps=0.01 (default)"}
+    for key, c in conds.items():
+        assert c["of"] == 2 and 0 < c["median_amplitude"] < 2.0 and 0 < c["median_period"] <= 30.0
+        assert math.isfinite(c["median_acf"]) and 0 <= c["median_mirror_defect"] < 2.0
+        for claim in HUMANOID_LEARNING[name]:
+            got = res["claims"][f"ulr {key}: {claim}"]
+            assert 0 <= got["holds"] <= got["of"] == 2 and got["verdict"]
+    if name == "fig10_yaw_sensor":
+        assert all(t >= 0 for t in res["per_env"]["ulr"]["turns"])

@@ -1,0 +1,54 @@
+"""Fig. 10 (Sect. 7.2): the HUMANOID on the bungee with the trunk's rotation rate about its
+lateral axis as an extra sensor (humanoid_rot) under each learning rule from C = 0, h = 0:
+rotations about that axis grow until the robot loops, and it loops while its motion is nearly
+left-right symmetric.
+
+The extra sensor (ROTATION, the Hip's body-frame angular velocity about its lateral axis / 10)
+is integrated over the run: angle(t) = 10 * integral of the sensor (records every COARSE_DT,
+then every control step in the window). Claims, per seed and condition:
+  loops      the largest excursion |angle(t) - angle(0)| reaches at least one full turn (2 pi)
+  symmetric  a looping seed's mirror defect in the last window is below MIRROR
+The report also gives each seed's number of full turns (that excursion / 2 pi) and the
+measures of figures/_humanoid.py.
+
+    taichi-so figure fig10_yaw_sensor [--smoke] [--seeds K] [--seconds S] [--out DIR]
+                                      [--controller ulr|homeokinesis|pimax|dep|all]
+                                      [--protocol paper|noisy]
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from taichi_so.figures import _humanoid as hu
+
+NAME = "fig10_yaw_sensor"
+BODY = "humanoid_rot"
+ROTATION = "hip_rotation"
+SCALE = 10.0     # rad/s per sensor unit (bodies/humanoid.py)
+CLAIMS = {"loops": "the rotations about the lateral axis grow until the robot loops (a full turn)",
+          "symmetric": "it loops while the motion is nearly left-right symmetric"}
+
+
+def turns(sim, coarse, fine, s):
+    """Full turns per env of rows s: the largest excursion of the integrated rotation sensor / 2 pi."""
+    i = sim.sensor_names.index(ROTATION)
+    rate = SCALE * np.concatenate([coarse["x"][:, s, i], fine["x"][:, s, i]])
+    t = np.concatenate([coarse["time"], fine["time"]])
+    dt = np.diff(t, prepend=t[0] - (t[1] - t[0]))
+    angle = np.cumsum(rate * dt[:, None], axis=0)
+    return np.abs(angle - angle[0]).max(0) / (2 * np.pi)
+
+
+def judge(m, sim, coarse, fine, s):
+    n = turns(sim, coarse, fine, s)
+    m.setdefault("turns", np.zeros(sim.envs))[s] = n
+    loops = n >= 1.0
+    return {"loops": loops, "symmetric": loops & m["symmetric"][s]}
+
+
+def main(argv=None):
+    return hu.figure(NAME, __doc__, BODY, CLAIMS, judge, argv)
+
+
+if __name__ == "__main__":
+    main()
