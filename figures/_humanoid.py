@@ -190,10 +190,11 @@ def per_env(m):
     return {k: v.tolist() for k, v in m.items() if not k.startswith(TRACE)}
 
 
-def figure(name, doc, body, claims, judge, argv=None, sensors=None, extra=None):
+def figure(name, doc, body, claims, judge, argv=None, sensors=None, extra=None, runner=None, measure=None):
     """The driver of a HUMANOID learning figure: for each rule one batch (run_rule), its
     measures (pattern_measures over `sensors`, default all), then judge(m, sim, coarse, fine, s)
     -> {claim: bool per env of the condition rows s} for every key of `claims` ({key: text}).
+    runner and measure replace run_rule and pattern_measures (same arguments: the HEXAPOD's).
     Writes NAME[_noisy][_RULE].json and .png (a single rule names its file) into --out."""
     ap = argparse.ArgumentParser(description=doc.split("\n\n")[0])
     add_args(ap, os.path.join("figures", "out"))
@@ -201,8 +202,8 @@ def figure(name, doc, body, claims, judge, argv=None, sensors=None, extra=None):
     seeds, seconds, rules = sizes(args)
     by_rule, found, envs, traces, diverged = {}, {}, {}, {}, {}
     for rule in rules:
-        sim, keys, coarse, fine = run_rule(body, rule, seeds, seconds, args.seed, args.protocol, extra)
-        m = pattern_measures(sim, coarse, fine, sensors)
+        sim, keys, coarse, fine = (runner or run_rule)(body, rule, seeds, seconds, args.seed, args.protocol, extra)
+        m = (measure or pattern_measures)(sim, coarse, fine, sensors)
         rows = {k: slice(i * seeds, (i + 1) * seeds) for i, k in enumerate(keys)}
         for k, s in rows.items():
             ok = judge(m, sim, coarse, fine, s)        # may add per-env numbers of its own to m
@@ -216,6 +217,7 @@ def figure(name, doc, body, claims, judge, argv=None, sensors=None, extra=None):
                   noise=tw.protocol_setting(args.protocol), start=START, paper_rate=PAPER_RATE, thresholds=THRESHOLDS,
                   by_rule=by_rule, claims=found, per_env=envs, diverged=diverged, taichi_so=ts.__version__)
     stem = name + ("" if args.protocol == "paper" else "_noisy") + ("" if len(rules) > 1 else f"_{rules[0]}")
+    result["files"] = {ext: os.path.join(args.out, stem + "." + ext) for ext in ("json", "png")}
     write(args.out, stem, result, plot(traces, name))
     for k, c in found.items():
         print(f"claim {k}: {c['holds']}/{c['of']} {c['verdict']}")

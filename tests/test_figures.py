@@ -135,7 +135,7 @@ def test_every_figure_has_a_smoke_test():
     from taichi_so import figures
 
     tested = set(TWOWHEELED_FIGURES) | {"fig3_elastic_ground", "autistic_vehicle", "bodies", "claims_table",
-                                        "fig1_braitenberg_man"} | set(HUMANOID_LEARNING)
+                                        "fig1_braitenberg_man"} | set(HUMANOID_LEARNING) | set(HEXAPOD)
     assert set(figures.names()) == tested
 
 
@@ -233,3 +233,39 @@ def test_humanoid_learning_figure_smoke(name, tmp_path):
             assert 0 <= got["holds"] <= got["of"] == 2 and got["verdict"]
     if name == "fig10_yaw_sensor":
         assert all(t >= 0 for t in res["per_env"]["ulr"]["turns"])
+
+
+HEXAPOD = {"fig11_hexapod_sway": ("sways",), "fig12_hexapod_jump": ("jumps", "after sway"),
+           "fig13_hexapod_controller": ("structured", "jumping")}
+
+
+@pytest.mark.parametrize("name", sorted(HEXAPOD))
+def test_hexapod_figure_smoke(name, tmp_path):
+    """ULR, 2 seeds, 60 s of the drop (one compiled shape for the three): every claim counted,
+    the feet were sampled (the robot stands: airborne fraction 0 after landing), the trunk height
+    moved, and fig13's spreads lie between 0 and about 1."""
+    from taichi_so import figures
+
+    res = figures.load(name).main(["--smoke", "--out", str(tmp_path)])
+    assert (tmp_path / f"{name}_ulr.png").exists() and (tmp_path / f"{name}_ulr.json").exists()
+    for key, c in res["by_rule"]["ulr"].items():
+        assert c["of"] == 2 and c["median_airborne"] < 0.05 and 0 < c["median_height_std"] < 0.2
+        for claim in HEXAPOD[name]:
+            got = res["claims"][f"ulr {key}: {claim}"]
+            assert 0 <= got["holds"] <= got["of"] == 2 and got["verdict"]
+        if name == "fig13_hexapod_controller":
+            assert 0 <= c["median_hip_spread"] < 1.5 and 0.5 < c["median_hip_null"] < 1.5
+    if name == "fig13_hexapod_controller":
+        assert (tmp_path / f"{name}_ulr_matrices.png").exists()
+
+
+def test_row_profile_spread_tells_a_circulant_from_a_random_block():
+    import numpy as np
+
+    from taichi_so.figures import fig13_hexapod_controller as f13
+
+    rng = np.random.default_rng(0)
+    circulant = np.array([np.roll(np.arange(12.0), i) for i in range(12)])
+    assert f13.spread(circulant) == pytest.approx(0.0, abs=1e-12) and f13.null_spread(circulant, rng) > 0.8
+    noise = rng.normal(size=(12, 12))
+    assert f13.spread(noise) > 0.8 and f13.spread(np.eye(12) * 5 + 0.01 * noise) > 0.8   # c I alone is no structure
