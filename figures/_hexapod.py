@@ -19,6 +19,8 @@ thresholds fixed here before any run was judged (those of _humanoid for the join
                 height periodic (autocorrelation peak > PERIODIC)
   jump onset    the first time after which the airborne fraction of the last ROLL_S stays at
                 least AIR to the end
+  hip/knee spread, null   the row-profile structure of C at the end of the run and its
+                shuffled null (fig13_hexapod_controller's docstring)
 """
 from __future__ import annotations
 
@@ -32,6 +34,8 @@ from taichi_so.figures import _modes
 from taichi_so.figures import _twowheeled as tw
 
 BODY = "hexapod"
+HIPS, KNEES = slice(0, 12), slice(12, 18)     # C's hip (up/down, front/back) and knee blocks
+SHUFFLES = 100
 SWAY_S, AIR = 30.0, 0.05
 FEET_COARSE_DT, FEET_FINE_DT = 1.0, 0.05     # s between feet samples before and in the window
 THRESHOLDS = dict(hu.THRESHOLDS, sway_s=SWAY_S, airborne=AIR, feet_coarse_dt=FEET_COARSE_DT,
@@ -116,6 +120,11 @@ def hexapod_measures(sim, coarse, fine, sensors=None):
     jump = (airborne >= AIR) & (h_acf > hu.PERIODIC)
     jump_onset = _jump_onset(np.concatenate([coarse["feet_time"], fine["feet_time"]]),
                              np.concatenate([air_c, air_f]).astype(float))
+    C = sim.snapshot()["ctrl_C"]
+    rng = np.random.default_rng(0)
+    for key, blk in (("hip", HIPS), ("knee", KNEES)):
+        m[f"{key}_spread"] = np.array([spread(c[blk, blk]) for c in C])
+        m[f"{key}_null"] = np.array([null_spread(c[blk, blk], rng) for c in C])
     m.update(sway=sway, sway_lock=sway_lock, sway_airborne=sway_air, airborne=airborne, height_acf=h_acf,
              height_std=height.std(0), jump=jump, jump_onset=jump_onset)
     return m
@@ -141,4 +150,34 @@ def _jump_onset(t, air):
         if above[-1]:
             below = np.nonzero(~above)[0]
             out[e] = t[below[-1] + 1] if len(below) else t[0]
+    return out
+
+
+def profiles(B):
+    return np.array([np.roll(B[i], -i)[1:] for i in range(B.shape[0])])
+
+
+def spread(B):
+    """The row-profile spread of a square block over its off-diagonal entries (module docstring)."""
+    return spread_of_profiles(profiles(B))
+
+
+def null_spread(B, rng):
+    """The median spread of B with each row's off-diagonal entries shuffled."""
+    prof = profiles(B)
+    return float(np.median([spread_of_profiles(np.array([rng.permutation(r) for r in prof]))
+                            for _ in range(SHUFFLES)]))
+
+
+def spread_of_profiles(prof):
+    return float(prof.std(0).mean() / max(prof.std(), 1e-300))
+
+
+def structure(C, seed=0):
+    """Per env: (hip spread, hip null, knee spread, knee null) of C (env, motors, sensors)."""
+    rng = np.random.default_rng(seed)
+    out = np.zeros((len(C), 4))
+    for e, c in enumerate(C):
+        h, k = c[HIPS, HIPS], c[KNEES, KNEES]
+        out[e] = spread(h), null_spread(h, rng), spread(k), null_spread(k, rng)
     return out

@@ -2,8 +2,8 @@
 pattern is highly structured: in the 12 x 12 hip block each row, read from the diagonal and
 wrapping around, follows the same strategy for every hip joint, and likewise in the knee block.
 
-The experiment is fig11/fig12's (figures/_hexapod.py); C and A are taken at the end of the run.
-Row profile of a k x k block B: p_i(j) = B[i, (i + j) mod k], j = 1..k-1 (the off-diagonal
+The experiment is fig11/fig12's (figures/_hexapod.py), which also computes the spreads below
+for every run; C and A are taken at the end of the run. Row profile of a k x k block B: p_i(j) = B[i, (i + j) mod k], j = 1..k-1 (the off-diagonal
 entries, so that a mere C = c I does not count as structure), in the body's channel order (hip
 up/down fl fr ml mr hl hr, then hip front/back in that order: the 12 hip channels; the 6 knees).
 Spread = the mean over j of the std over rows i of p_i(j), divided by the std of all the
@@ -26,52 +26,18 @@ import numpy as np
 from taichi_so.figures import _hexapod as hx
 
 NAME = "fig13_hexapod_controller"
-HIPS, KNEES = slice(0, 12), slice(12, 18)
-SHUFFLES, STRUCTURED = 100, 0.5
+STRUCTURED = 0.5
+spread, null_spread = hx.spread, hx.null_spread
 CLAIMS = {"structured": "C is highly structured: every row of the hip and knee blocks follows the same profile",
           "jumping": "C is so structured in the jumping pattern"}
 
 
-def profiles(B):
-    return np.array([np.roll(B[i], -i)[1:] for i in range(B.shape[0])])
-
-
-def spread(B):
-    """The row-profile spread of a square block over its off-diagonal entries (module docstring)."""
-    return spread_of_profiles(profiles(B))
-
-
-def null_spread(B, rng):
-    """The median spread of B with each row's off-diagonal entries shuffled."""
-    prof = profiles(B)
-    return float(np.median([spread_of_profiles(np.array([rng.permutation(r) for r in prof]))
-                            for _ in range(SHUFFLES)]))
-
-
-def spread_of_profiles(prof):
-    return float(prof.std(0).mean() / max(prof.std(), 1e-300))
-
-
-def structure(C, seed=0):
-    """Per env: (hip spread, hip null, knee spread, knee null) of C (env, motors, sensors)."""
-    rng = np.random.default_rng(seed)
-    out = np.zeros((len(C), 4))
-    for e, c in enumerate(C):
-        h, k = c[HIPS, HIPS], c[KNEES, KNEES]
-        out[e] = spread(h), null_spread(h, rng), spread(k), null_spread(k, rng)
-    return out
-
-
 def judge(m, sim, coarse, fine, s):
+    ok = (m["hip_spread"][s] < STRUCTURED * m["hip_null"][s]) & (m["knee_spread"][s] < STRUCTURED * m["knee_null"][s])
     snap = sim.snapshot()
-    C = snap["ctrl_C"][s]
-    st = structure(C)
-    for i, key in enumerate(("hip_spread", "hip_null", "knee_spread", "knee_null")):
-        m.setdefault(key, np.full(sim.envs, np.nan))[s] = st[:, i]
-    ok = (st[:, 0] < STRUCTURED * st[:, 1]) & (st[:, 2] < STRUCTURED * st[:, 3])
     shown = int(np.argmax(m["jump"][s])) if m["jump"][s].any() else 0
     A = snap["ctrl_A"][s][shown] if "ctrl_A" in snap else None
-    SHOWN.append((f"{sim.controller.name}, env {s.start + shown}", C[shown], A))
+    SHOWN.append((f"{sim.controller.name}, env {s.start + shown}", snap["ctrl_C"][s][shown], A))
     return {"structured": ok, "jumping": ok & m["jump"][s]}
 
 
