@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import ParamError
+from .transfer import put
 from .params import Param
 
 
@@ -76,7 +77,7 @@ class Constant(Controller):
         return ConstantKernel(ns, nm)
 
     def init_state(self, k, p, envs):
-        k.u.from_numpy(p["u"])
+        put(k.u, p["u"])
 
     def set_params(self, k, p):
         self.init_state(k, p, len(p["u"]))
@@ -93,9 +94,9 @@ class Sine(Controller):
         return SineKernel(ns, nm)
 
     def init_state(self, k, p, envs):
-        k.amplitude.from_numpy(p["amplitude"])
-        k.frequency.from_numpy(p["frequency"])
-        k.phase.from_numpy(p["phase"])
+        put(k.amplitude, p["amplitude"])
+        put(k.frequency, p["frequency"])
+        put(k.phase, p["phase"])
 
     def set_params(self, k, p):
         self.init_state(k, p, len(p["phase"]))
@@ -131,13 +132,13 @@ class Linear(Controller):
         h = np.repeat(p["h0"][:, None], max(nm, 1), axis=1)[:, :nm]
         if self.h is not None:
             h = _broadcast(self.h, (envs, nm), "h")
-        k.C.from_numpy(_pad(C, (envs, max(nm, 1), max(ns, 1))))
-        k.h.from_numpy(_pad(h, (envs, max(nm, 1))))
-        k.xbar.from_numpy(np.zeros((envs, max(ns, 1))))
+        put(k.C, _pad(C, (envs, max(nm, 1), max(ns, 1))))
+        put(k.h, _pad(h, (envs, max(nm, 1))))
+        put(k.xbar, np.zeros((envs, max(ns, 1))))
         self.set_params(k, p)
 
     def set_params(self, k, p):
-        k.s4avg.from_numpy(np.asarray(p["s4avg"], dtype=np.float64))
+        put(k.s4avg, np.asarray(p["s4avg"], dtype=np.float64))
 
     def state(self, k):
         return {"C": k.C, "h": k.h, "xbar": k.xbar}
@@ -285,7 +286,7 @@ DEP_STATE = ("C", "C_upd", "h", "A", "xbar", "X", "Y", "rbar", "calls")
 def upload_params(k, names, p):
     """The per-env parameter fields k.p_<name> from p (name -> (E,) arrays)."""
     for name in names:
-        getattr(k, "p_" + name).from_numpy(np.ascontiguousarray(p[name], dtype=np.float64))
+        put(getattr(k, "p_" + name), np.ascontiguousarray(p[name], dtype=np.float64))
 
 
 def rect_identity(rows, cols):
@@ -357,24 +358,24 @@ class Learning(Controller):
     def init_state(self, k, p, envs):
         n, m = k.ns, k.nm
         c = lambda name: np.asarray(p[name], dtype=np.float64)[:, None, None]  # noqa: E731
-        k.C.from_numpy(c("c_init") * rect_identity(m, n))
-        k.h.from_numpy(np.repeat(np.asarray(p["h_init"], dtype=np.float64)[:, None], m, axis=1))
-        k.A.from_numpy(c("a_init") * rect_identity(n, m))
-        k.S.from_numpy(c("s_init") * rect_identity(n, n))
+        put(k.C, c("c_init") * rect_identity(m, n))
+        put(k.h, np.repeat(np.asarray(p["h_init"], dtype=np.float64)[:, None], m, axis=1))
+        put(k.A, c("a_init") * rect_identity(n, m))
+        put(k.S, c("s_init") * rect_identity(n, n))
         for name, size in (("b", n), ("xbar", n), ("xbar1", n), ("xbar2", n), ("y1", m), ("xi1", n)):
-            getattr(k, name).from_numpy(np.zeros((envs, size)))
-        k.rbar.from_numpy(np.zeros(envs))
-        k.calls.from_numpy(np.zeros(envs, dtype=np.int32))
+            put(getattr(k, name), np.zeros((envs, size)))
+        put(k.rbar, np.zeros(envs))
+        put(k.calls, np.zeros(envs, dtype=np.int32))
         role, part, sgn = pair_basis(m, *(self.motor_mirror or (None, None)))
-        k.pair_role.from_numpy(role)
-        k.pair_partner.from_numpy(part)
-        k.pair_sign.from_numpy(sgn)
+        put(k.pair_role, role)
+        put(k.pair_partner, part)
+        put(k.pair_sign, sgn)
         if self.rule == "pimax":
-            k.Sigma.from_numpy(np.asarray(p["sigma_init"], dtype=np.float64)[:, None, None] * np.eye(n))
+            put(k.Sigma, np.asarray(p["sigma_init"], dtype=np.float64)[:, None, None] * np.eye(n))
             role, part, sgn = pair_basis(n, *(getattr(self, "sensor_mirror", None) or (None, None)), what="sensor")
-            k.s_role.from_numpy(role)
-            k.s_partner.from_numpy(part)
-            k.s_sign.from_numpy(sgn)
+            put(k.s_role, role)
+            put(k.s_partner, part)
+            put(k.s_sign, sgn)
         self.set_params(k, p)
 
     def set_params(self, k, p):
@@ -465,15 +466,15 @@ class DEP(Controller):
         from .kernels.dep import HISTORY
         n, m = k.ns, k.nm
         c = lambda name: np.asarray(p[name], dtype=np.float64)[:, None, None]  # noqa: E731
-        k.C.from_numpy(c("c_init") * rect_identity(m, n))
-        k.C_upd.from_numpy(c("c_init") * rect_identity(m, n))
-        k.h.from_numpy(np.repeat(np.asarray(p["h_init"], dtype=np.float64)[:, None], m, axis=1))
-        k.A.from_numpy(c("a_init") * dep_initial_A(n, m))
-        k.xbar.from_numpy(np.zeros((envs, n)))
-        k.X.from_numpy(np.zeros((envs, HISTORY, n)))
-        k.Y.from_numpy(np.zeros((envs, HISTORY, m)))
-        k.rbar.from_numpy(np.zeros(envs))
-        k.calls.from_numpy(np.zeros(envs, dtype=np.int32))
+        put(k.C, c("c_init") * rect_identity(m, n))
+        put(k.C_upd, c("c_init") * rect_identity(m, n))
+        put(k.h, np.repeat(np.asarray(p["h_init"], dtype=np.float64)[:, None], m, axis=1))
+        put(k.A, c("a_init") * dep_initial_A(n, m))
+        put(k.xbar, np.zeros((envs, n)))
+        put(k.X, np.zeros((envs, HISTORY, n)))
+        put(k.Y, np.zeros((envs, HISTORY, m)))
+        put(k.rbar, np.zeros(envs))
+        put(k.calls, np.zeros(envs, dtype=np.int32))
         self.set_params(k, p)
 
     def set_params(self, k, p):

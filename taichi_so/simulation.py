@@ -24,7 +24,7 @@ import warnings
 import numpy as np
 
 from . import controllers as ctl
-from . import runtime
+from . import runtime, transfer
 from .builder import BodyBuilder
 from .errors import ParamError, SnapshotError
 from .logs import atomic_savez, read_npz
@@ -56,18 +56,13 @@ def env_seeds(seed, envs):
 
 
 def _field_shape(f):
-    shape = tuple(f.shape)
-    if hasattr(f, "n"):
-        shape += (f.n,) if getattr(f, "ndim", 2) == 1 else (f.n, f.m)
-    return shape
+    return transfer.shape_of(f)
 
 
 def _put(field, array):
-    """Copy `array` into `field`, zero-padding the axes the field holds with size 1 for 0."""
-    target = np.zeros(_field_shape(field), dtype=np.float64 if field.dtype != _i32() else np.int32)
-    a = np.asarray(array)
-    target[tuple(slice(0, n) for n in a.shape)] = a
-    field.from_numpy(target.astype(_np_dtype(field)))
+    """Copy `array` into `field`, zero-padding the axes the field holds with size 1 for 0
+    (queued while a transfer.batch() block is open)."""
+    transfer.put(field, array)
 
 
 def _i32():
@@ -135,13 +130,14 @@ class Simulation:
         if pool.owner is not None:
             pool.owner._stash = pool.owner._capture()
         pool.owner = self
-        self._upload_model()
-        if self._stash is None:
-            self._reset_state(self._seeds)
-        else:
-            self.controller.init_state(self._kernel, self.params, self.envs)
-            self._write_state(self._stash)
-            self._stash = None
+        with transfer.batch():       # every upload below in one kernel launch
+            self._upload_model()
+            if self._stash is None:
+                self._reset_state(self._seeds)
+            else:
+                self.controller.init_state(self._kernel, self.params, self.envs)
+                self._write_state(self._stash)
+                self._stash = None
 
     def _record_layout(self):
         m = self.model
@@ -180,7 +176,7 @@ class Simulation:
             _put(getattr(s, name), np.zeros(_field_shape(getattr(s, name))))
         _put(s.q, A["q0"])
         _put(s.world_x, A["map_x0"] if m.map_n else np.zeros(_field_shape(s.world_x)))
-        s.seed.from_numpy(seeds)
+        _put(s.seed, seeds)
         for name in IO_FIELDS:
             _put(getattr(self.fields.io, name), np.zeros(_field_shape(getattr(self.fields.io, name))))
         self.controller.init_state(self._kernel, self.params, self.envs)
@@ -204,8 +200,9 @@ class Simulation:
         self.dt = float(self.params["dt"][0])
         self.substeps = int(self.params["substeps"][0])
         self._activate()
-        self._upload_model()
-        self.controller.set_params(self._kernel, self.params)
+        with transfer.batch():
+            self._upload_model()
+            self.controller.set_params(self._kernel, self.params)
 
     # -- running ---------------------------------------------------------------------------
     @property
@@ -265,10 +262,9 @@ class Simulation:
         return self._assemble(rows, times, record)
 
     def _check_divergence(self):
-        frozen = self.fields.state.frozen.to_numpy()
+        frozen, at = transfer.read([self.fields.state.frozen, self.fields.state.diverged_step])
         if not frozen.any():
             return
-        at = self.fields.state.diverged_step.to_numpy()
         for e in np.nonzero(frozen)[0]:
             if int(e) not in self.diverged:
                 self.diverged[int(e)] = int(at[e])
@@ -301,13 +297,15 @@ class Simulation:
         return d
 
     def _capture(self) -> dict:
-        snap = {name: f.to_numpy() for name, f in self._state_fields().items()}
+        fields = self._state_fields()
+        snap = dict(zip(fields, transfer.read(fields.values())))
         snap["time_step"] = np.array(self._step, dtype=np.int64)
         return snap
 
     def _write_state(self, snap):
-        for name, f in self._state_fields().items():
-            f.from_numpy(np.ascontiguousarray(np.asarray(snap[name]).astype(_np_dtype(f))))
+        with transfer.batch():
+            for name, f in self._state_fields().items():
+                _put(f, np.asarray(snap[name]).astype(_np_dtype(f)))
 
     def snapshot(self) -> dict:
         """The complete state (physics, controller, noise state, RNG seeds, step counter) as numpy arrays."""
@@ -406,13 +404,14 @@ class Simulation:
         without integrating (h sets the implicit servo terms)."""
         self._activate()
         self._engine.accelerations(h)
-        return self.fields.scratch.a.to_numpy()[:, 0], self.fields.scratch.qdd.to_numpy()
+        a, qdd = transfer.read([self.fields.scratch.a, self.fields.scratch.qdd])
+        return a[:, 0], qdd
 
     def body_poses(self):
         """World rotation (E x NB x 3 x 3) and origin (E x NB x 3) of every segment now."""
         self.accelerations(0.0)
-        origin = self.fields.state.base_pos.to_numpy()[:, None, :]   # the kernels work relative to the base
-        return self.fields.scratch.R.to_numpy(), self.fields.scratch.p.to_numpy() + origin
+        base, R, p = transfer.read([self.fields.state.base_pos, self.fields.scratch.R, self.fields.scratch.p])
+        return R, p + base[:, None, :]          # the kernels work relative to the base
 
     def contact_points(self):
         """World centres (E x NC x 3) and radii (E x NC) of the contact spheres now."""

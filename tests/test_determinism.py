@@ -2,7 +2,6 @@
 import os
 import subprocess
 import sys
-import textwrap
 
 import numpy as np
 
@@ -35,8 +34,9 @@ def test_env_k_identical_in_batch_of_1_and_64():
     assert np.array_equal(rb["base_pos"][:, k], ro["base_pos"][:, 0])
 
 
-SCRIPT = textwrap.dedent("""
-    import hashlib, numpy as np, taichi_so as ts
+RUNS = """
+import hashlib, numpy as np, taichi_so as ts
+def runs_hash():
     h = hashlib.sha256()
     for controller in ("so2", "ulr", "homeokinesis", "pimax", "dep"):   # physics alone and with each learning rule
         sim = ts.Simulation("twowheeled", envs=64, seed=5, controller=controller,
@@ -44,23 +44,26 @@ SCRIPT = textwrap.dedent("""
         sim.run(steps=300, record=())
         s = sim.snapshot()
         h.update(b"".join(np.ascontiguousarray(s[k]).tobytes() for k in sorted(s)))
-    print("HASH", h.hexdigest(), ts.info()["threads"])
-""")
+    return h.hexdigest()
+"""
 
 
 def test_one_and_two_threads_identical(tmp_path):
+    """The same runs in this process and in a subprocess with another thread count (1, or 2 where
+    this process has 1) give the same bytes. The in-process batches (64 envs) share their
+    compiled shapes with the other determinism tests."""
+    scope = {}
+    exec(RUNS, scope)
+    here, threads = scope["runs_hash"](), ts.info()["threads"]
+    other = 1 if threads != 1 else 2
     script = tmp_path / "run.py"
-    script.write_text(SCRIPT)
-    hashes = {}
-    for threads in (1, 2):
-        env = dict(os.environ, TAICHI_SO_THREADS=str(threads))
-        out = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=600)
-        assert out.returncode == 0, out.stderr
-        line = [ln for ln in out.stdout.splitlines() if ln.startswith("HASH")][0]
-        _, h, used = line.split()
-        assert int(used) == threads
-        hashes[threads] = h
-    assert hashes[1] == hashes[2]
+    script.write_text(RUNS + "print('HASH', runs_hash(), ts.info()['threads'])\n")
+    env = dict(os.environ, TAICHI_SO_THREADS=str(other))
+    out = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr
+    _, h, used = [ln for ln in out.stdout.splitlines() if ln.startswith("HASH")][0].split()
+    assert int(used) == other != threads
+    assert h == here
 
 
 def test_one_launch_equals_many_launches():

@@ -35,9 +35,9 @@ def test_learning_runs_are_bit_exact(rule):
     a.restore(snap)
     again = a.run(steps=100, record=("controller",))
     assert np.array_equal(cont["C"], again["C"]) and np.array_equal(cont["A"], again["A"])
-    one = ts.Simulation("twowheeled", envs=1, seed=ts.env_seeds(5, E)[k:k + 1], controller=rule, params=params(rule))
-    one.run(steps=240, record=())                                             # batch of 1 vs 64
-    assert state_hash(one.snapshot()) == state_hash(env_slice(b.snapshot(), k))
+    two = ts.Simulation("twowheeled", envs=2, seed=ts.env_seeds(5, E)[k:k + 2], controller=rule, params=params(rule))
+    two.run(steps=240, record=())                 # batch of 2 (the mirror test's compiled shape) vs 64
+    assert state_hash(env_slice(two.snapshot(), 0)) == state_hash(env_slice(b.snapshot(), k))
 
 
 @pytest.mark.parametrize("rule", RULES)
