@@ -170,7 +170,9 @@ def null_spread(B, rng):
 
 
 def spread_of_profiles(prof):
-    return float(prof.std(0).mean() / max(prof.std(), 1e-300))
+    """nan for a block without variation (C = 0 has no structure to speak of)."""
+    total = prof.std()
+    return float(prof.std(0).mean() / total) if total > 0 else float("nan")
 
 
 def structure(C, seed=0):
