@@ -135,7 +135,7 @@ def test_every_figure_has_a_smoke_test():
     from taichi_so import figures
 
     tested = set(TWOWHEELED_FIGURES) | {"fig3_elastic_ground", "autistic_vehicle", "bodies", "claims_table",
-                                        "fig1_braitenberg_man"} | set(HUMANOID_LEARNING) | set(HEXAPOD)
+                                        "fig1_braitenberg_man", "sect7_3_start_in_mode"} | set(HUMANOID_LEARNING) | set(HEXAPOD)
     assert set(figures.names()) == tested
 
 
@@ -269,3 +269,19 @@ def test_row_profile_spread_tells_a_circulant_from_a_random_block():
     assert f13.spread(circulant) == pytest.approx(0.0, abs=1e-12) and f13.null_spread(circulant, rng) > 0.8
     noise = rng.normal(size=(12, 12))
     assert f13.spread(noise) > 0.8 and f13.spread(np.eye(12) * 5 + 0.01 * noise) > 0.8   # c I alone is no structure
+
+
+def test_sect7_3_start_in_mode_smoke(tmp_path):
+    """ULR from C = -1.2 I, 2 seeds, 80 s hung + 25 s standing + 25 s hung: every claim counted;
+    started in the running pattern it runs early on (the fixed wiring's RMP, learning barely
+    moved C yet), and standing lowers the motion."""
+    from taichi_so.figures import sect7_3_start_in_mode as s73
+
+    res = s73.main(["--smoke", "--out", str(tmp_path)])
+    assert (tmp_path / "sect7_3_start_in_mode_ulr.png").exists()
+    for key, d in res["by_rule"]["ulr"].items():
+        assert d["of"] == 2 and d["rmp_early"] == 2 and d["median_step_early"] > 0.2
+        assert d["median_amplitude_standing"] < d["median_amplitude_end"]
+        for claim in s73.CLAIMS:
+            got = res["claims"][f"ulr {key}: {claim}"]
+            assert 0 <= got["holds"] <= got["of"] == 2
