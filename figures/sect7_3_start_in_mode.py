@@ -8,6 +8,7 @@ rule's default), sensor noise 0.01 for the first 5 s (fig1's kick), then none. P
 fig1_braitenberg_man: hang --seconds (default 600 s), stand PHASE_S with bungee_k = STAND_K, hang
 PHASE_S again. Windows of WINDOW_S, every control step recorded: EARLY (starting at EARLY_S) and
 the end of each phase, judged with figures/_modes.py's RMP test (thresholds fixed there).
+A diverged env (reported with its env and step) is frozen and counts for no claim.
 The step length is read as the amplitude of the hip's sagittal angle (std of hip_l_a1 and
 hip_r_a1, mean). Claims, per seed and condition:
   grows      the RMP early and at the end of the hang phase, and the step length at the end at
@@ -66,9 +67,9 @@ def main(argv=None):
         raise SystemExit(f"taichi-so figure: --seeds must be >= 1 and --seconds > {EARLY_S + 2 * WINDOW_S:g}")
     rules = [args.controller or ("ulr" if smoke else "all")]
     rules = [r for r in hu.RULES if r in ts.controller_names()] if rules == ["all"] else rules
-    claims, by_rule = {}, {}
-    t0 = time.time()
+    claims, by_rule, diverged = {}, {}, {}
     for rule in rules:
+        t0 = time.time()
         conds = hu.conditions(rule)
         hang, stand = batch(rule, conds, seeds, args.seed, HANG_K), batch(rule, conds, seeds, args.seed, STAND_K)
         names = hang.sensor_names
@@ -93,12 +94,15 @@ def main(argv=None):
                 rmp_standing=int(st["running"][s].sum()), rmp_rehung=int(re["running"][s].sum()),
                 median_step_early=float(np.median(l0[s])), median_step_end=float(np.median(l1[s])),
                 median_amplitude_end=float(np.median(end["amplitude"][s])),
-                median_amplitude_standing=float(np.median(st["amplitude"][s])), of=seeds)
+                median_amplitude_standing=float(np.median(st["amplitude"][s])), of=seeds,
+                diverged=int(sum(s.start <= e < s.stop for e in {**hang.diverged, **stand.diverged})))
+        diverged[rule] = {int(e): int(t) for e, t in {**stand.diverged, **hang.diverged}.items()}
         print(f"# humanoid {rule}: {hang.envs} envs x {seconds + 2 * phase_s:g} s in {time.time() - t0:.0f} s wall",
               flush=True)
     result = dict(figure=NAME, seeds=seeds, seconds=seconds, phase_seconds=phase_s, window_seconds=WINDOW_S,
                   early_seconds=EARLY_S, start=START, stand_bungee_k=STAND_K, grow=GROW, decay=DECAY,
-                  rmp_thresholds=_modes.RUNNING, by_rule=by_rule, claims=claims, taichi_so=ts.__version__)
+                  rmp_thresholds=_modes.RUNNING, by_rule=by_rule, claims=claims, diverged=diverged,
+                  taichi_so=ts.__version__)
     stem = NAME + ("" if len(rules) > 1 else f"_{rules[0]}")
     os.makedirs(args.out, exist_ok=True)
     hu.write(args.out, stem, result, plot(by_rule))
