@@ -58,12 +58,7 @@ def run_rule(body, rule, seeds, seconds, seed, protocol, extra=None):
     """As _humanoid.run_rule, plus out['feet_down'] (time, env) at every record; returns
     (sim, keys, coarse, fine)."""
     conds = hu.conditions(rule)
-    envs = len(conds) * seeds
-    params = dict(hu.START, **tw.protocol_setting(protocol), **(extra or {}))
-    for k in {k for _, c in conds for k in c}:
-        params[k] = np.repeat([c[k] for _, c in conds], seeds)
-    sim = ts.Simulation(body, envs=envs, seed=np.tile(ts.env_seeds(seed, seeds), len(conds)), controller=rule,
-                        params=params)
+    sim = hu.rule_batch(body, rule, conds, seeds, seed, dict(hu.START, **tw.protocol_setting(protocol), **(extra or {})))
     feet = _feet(sim)
     t0 = time.time()
     total = int(round(seconds / sim.dt))
@@ -85,7 +80,7 @@ def run_rule(body, rule, seeds, seconds, seed, protocol, extra=None):
     lead = (total - window) - (total - window) % big
     coarse = chunks(lead, big, every)
     fine = chunks(total - lead, max(1, int(round(FEET_FINE_DT / sim.dt))), 1)
-    print(f"# {body} {rule}: {envs} envs x {seconds:g} s simulated in {time.time() - t0:.0f} s wall", flush=True)
+    print(f"# {body} {rule}: {sim.envs} envs x {seconds:g} s simulated in {time.time() - t0:.0f} s wall", flush=True)
     return sim, [k for k, _ in conds], coarse, fine
 
 

@@ -82,16 +82,21 @@ def conditions(rule):
     return out
 
 
+def rule_batch(body, rule, conds, seeds, seed, params):
+    """A Simulation of len(conds) x seeds envs: env c*seeds + s runs condition c ((key, params)
+    over `params`) with noise seed s."""
+    params = dict(params)
+    for k in {k for _, c in conds for k in c}:
+        params[k] = np.repeat([c[k] for _, c in conds], seeds)
+    return ts.Simulation(body, envs=len(conds) * seeds, seed=np.tile(ts.env_seeds(seed, seeds), len(conds)),
+                         controller=rule, params=params)
+
+
 def run_rule(body, rule, seeds, seconds, seed, protocol, extra=None):
     """One batch of the rule's conditions x seeds from START; returns (sim, keys, coarse, fine):
     coarse records sensors and base every COARSE_DT up to the window, fine every control step in it."""
     conds = conditions(rule)
-    envs = len(conds) * seeds
-    params = dict(START, **tw.protocol_setting(protocol), **(extra or {}))
-    for k in {k for _, c in conds for k in c}:
-        params[k] = np.repeat([c.get(k, np.nan) for _, c in conds], seeds)
-    sim = ts.Simulation(body, envs=envs, seed=np.tile(ts.env_seeds(seed, seeds), len(conds)), controller=rule,
-                        params=params)
+    sim = rule_batch(body, rule, conds, seeds, seed, dict(START, **tw.protocol_setting(protocol), **(extra or {})))
     t0 = time.time()
     total = int(round(seconds / sim.dt))
     window = int(round(WINDOW_S / sim.dt))
@@ -99,7 +104,7 @@ def run_rule(body, rule, seeds, seconds, seed, protocol, extra=None):
     lead = (total - window) - (total - window) % every
     coarse = sim.run(steps=lead, record=("sensors", "base"), record_every=every)
     fine = sim.run(steps=total - lead, record=("sensors", "base"))
-    print(f"# {body} {rule}: {envs} envs x {seconds:g} s simulated in {time.time() - t0:.0f} s wall", flush=True)
+    print(f"# {body} {rule}: {sim.envs} envs x {seconds:g} s simulated in {time.time() - t0:.0f} s wall", flush=True)
     return sim, [k for k, _ in conds], coarse, fine
 
 

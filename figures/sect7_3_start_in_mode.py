@@ -44,11 +44,7 @@ CLAIMS = {"grows": "the running pattern's step length grows with time and it sta
 
 
 def batch(rule, conds, seeds, seed, bungee_k):
-    params = dict(START, bungee_k=bungee_k)
-    for k in {k for _, c in conds for k in c}:
-        params[k] = np.repeat([c[k] for _, c in conds], seeds)
-    return ts.Simulation("humanoid", envs=len(conds) * seeds, seed=np.tile(ts.env_seeds(seed, seeds), len(conds)),
-                         controller=rule, params=params)
+    return hu.rule_batch("humanoid", rule, conds, seeds, seed, dict(START, bungee_k=bungee_k))
 
 
 def step_length(x, names):

@@ -55,26 +55,6 @@ def env_seeds(seed, envs):
     return a.astype(np.uint32)
 
 
-def _field_shape(f):
-    return transfer.shape_of(f)
-
-
-def _put(field, array):
-    """Copy `array` into `field`, zero-padding the axes the field holds with size 1 for 0
-    (queued while a transfer.batch() block is open)."""
-    transfer.put(field, array)
-
-
-def _i32():
-    import taichi as ti
-    return ti.i32
-
-
-def _np_dtype(field):
-    import taichi as ti
-    return {ti.i32: np.int32, ti.u32: np.uint32, ti.f64: np.float64}[field.dtype]
-
-
 def run_defaults(body) -> dict:
     """The run parameters a body declares it needs (its RUN_DEFAULTS; none: {})."""
     return dict(getattr(body, "RUN_DEFAULTS", {}))
@@ -155,30 +135,30 @@ class Simulation:
         m, f = self.model, self.fields.model
         for name in ("parent", "jtype", "child_start", "child_count", "contact_start", "contact_count",
                      "act_type", "has_limit", "motor_joint", "sensor_kind", "sensor_seg", "rope_seg"):
-            _put(getattr(f, name), getattr(m, name))
+            transfer.put(getattr(f, name), getattr(m, name))
         for name, a in m.arrays.items():
             if hasattr(f, name):
-                _put(getattr(f, name), a)
+                transfer.put(getattr(f, name), a)
         p = self.params
         for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "contact_implicit",
                      "momentum_projection", "limit_k", "limit_c"):
-            _put(getattr(f, name), p[name])
-        _put(f.total_mass, m.total_mass())
+            transfer.put(getattr(f, name), p[name])
+        transfer.put(f.total_mass, m.total_mass())
         steps = np.minimum(np.ceil(p["noise_seconds"] / self.dt - 1e-9), 2 ** 31 - 1)
-        _put(f.noise_steps, steps.astype(np.int32))
+        transfer.put(f.noise_steps, steps.astype(np.int32))
 
     def _reset_state(self, seeds):
         m, s = self.model, self.fields.state
         A = m.arrays
-        _put(s.base_pos, A["base_pos0"])
-        _put(s.base_quat, A["base_quat0"])
+        transfer.put(s.base_pos, A["base_pos0"])
+        transfer.put(s.base_quat, A["base_quat0"])
         for name in ("base_vel", "qd", "servo_i", "noise_m", "step", "frozen", "diverged_step"):
-            _put(getattr(s, name), np.zeros(_field_shape(getattr(s, name))))
-        _put(s.q, A["q0"])
-        _put(s.world_x, A["map_x0"] if m.map_n else np.zeros(_field_shape(s.world_x)))
-        _put(s.seed, seeds)
+            transfer.put(getattr(s, name), np.zeros(transfer.shape_of(getattr(s, name))))
+        transfer.put(s.q, A["q0"])
+        transfer.put(s.world_x, A["map_x0"] if m.map_n else np.zeros(transfer.shape_of(s.world_x)))
+        transfer.put(s.seed, seeds)
         for name in IO_FIELDS:
-            _put(getattr(self.fields.io, name), np.zeros(_field_shape(getattr(self.fields.io, name))))
+            transfer.put(getattr(self.fields.io, name), np.zeros(transfer.shape_of(getattr(self.fields.io, name))))
         self.controller.init_state(self._kernel, self.params, self.envs)
 
     def set_params(self, params: dict):
@@ -305,7 +285,7 @@ class Simulation:
     def _write_state(self, snap):
         with transfer.batch():
             for name, f in self._state_fields().items():
-                _put(f, np.asarray(snap[name]).astype(_np_dtype(f)))
+                transfer.put(f, snap[name])
 
     def snapshot(self) -> dict:
         """The complete state (physics, controller, noise state, RNG seeds, step counter) as numpy arrays."""
@@ -319,9 +299,9 @@ class Simulation:
             raise SnapshotError(f"{source}: missing field '{missing[0]}'")
         for name, f in fields.items():
             a = np.asarray(snap[name])
-            if a.shape != _field_shape(f):
+            if a.shape != transfer.shape_of(f):
                 raise SnapshotError(f"{source}: field '{name}' has shape {a.shape}; this simulation needs "
-                                    f"{_field_shape(f)}")
+                                    f"{transfer.shape_of(f)}")
         self._activate()
         self._write_state(snap)
         self._step = int(snap["time_step"])
