@@ -54,10 +54,10 @@ def _sample(sim, feet):
     return (bottom[:, feet] <= 0.0).sum(1)
 
 
-def run_rule(body, rule, seeds, seconds, seed, protocol, extra=None):
-    """As _humanoid.run_rule, plus out['feet_down'] (time, env) at every record; returns
-    (sim, keys, coarse, fine)."""
-    conds = hu.conditions(rule)
+def run_rule(body, rule, seeds, seconds, seed, protocol, extra=None, conds=None):
+    """As _humanoid.run_rule, plus out['feet_down'] (time, env) at every record; conds: the
+    [(key, params)] of the batch (default _humanoid.conditions(rule)); returns (sim, keys, coarse, fine)."""
+    conds = conds or hu.conditions(rule)
     sim = hu.rule_batch(body, rule, conds, seeds, seed, dict(hu.START, **tw.protocol_setting(protocol), **(extra or {})))
     feet = _feet(sim)
     t0 = time.time()
