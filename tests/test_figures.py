@@ -135,7 +135,8 @@ def test_every_figure_has_a_smoke_test():
     from taichi_so import figures
 
     tested = set(TWOWHEELED_FIGURES) | {"fig3_elastic_ground", "autistic_vehicle", "bodies", "claims_table",
-                                        "fig1_braitenberg_man", "sect7_3_start_in_mode"} | set(HUMANOID_LEARNING) | set(HEXAPOD)
+                                        "fig1_braitenberg_man", "sect7_3_start_in_mode", "fig14_reward_forward"} | set(HUMANOID_LEARNING) \
+        | set(HEXAPOD)
     assert set(figures.names()) == tested
 
 
@@ -285,3 +286,36 @@ def test_sect7_3_start_in_mode_smoke(tmp_path):
         for claim in s73.CLAIMS:
             got = res["claims"][f"ulr {key}: {claim}"]
             assert 0 <= got["holds"] <= got["of"] == 2
+
+
+def test_fig14_reward_forward_smoke(tmp_path):
+    """ULR, 2 seeds, 60 s, unguided/guided (fig12's shape) and the vz-sensor batch: both claims
+    counted; the ULR's updates are tiny once the noise is off, so guidance barely moves the
+    robot (the heading distances of guided and unguided runs agree to a centimetre) and the
+    extra sensor leaves the standing height range about as it is."""
+    from taichi_so.figures import fig14_reward_forward as f14
+
+    res = f14.main(["--smoke", "--out", str(tmp_path)])
+    assert (tmp_path / "fig14_reward_forward_ulr.png").exists()
+    d, env = res["by_rule"]["ulr"], res["per_env"]["ulr"]
+    assert d["eps=0.001 vz sensor"]["of"] == 2 and d["eps=0.001 guided"]["of"] == 2
+    assert 0 < abs(d["eps=0.001 unguided"]["median_forward"]) < 0.5
+    assert max(abs(g) for g in env["forward_gain"]) < 0.01 and all(0.5 < r < 2 for r in env["height_ratio"])
+    for c in f14.CLAIMS:
+        got = res["claims"][f"ulr: {c}"]
+        assert got["of"] == 2 and got["verdict"]
+
+
+def test_heading_distance_follows_the_trunk_heading():
+    """A trunk yawed by 90 degrees moving along world y moves forward; sideways steps count 0."""
+    import numpy as np
+
+    from taichi_so.figures import fig14_reward_forward as f14
+
+    t = np.arange(5.0)
+    q = np.tile([np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)], (5, 2, 1))      # yaw +90 deg: x axis -> +y
+    pos = np.zeros((5, 2, 3))
+    pos[:, 0, 1] = 0.5 * t          # env 0 moves along its heading
+    pos[:, 1, 0] = 0.5 * t          # env 1 moves sideways
+    d = f14.heading_distance([{"base_pos": pos, "base_quat": q}])
+    assert d[0] == pytest.approx(2.0) and d[1] == pytest.approx(0.0, abs=1e-12)
