@@ -187,8 +187,10 @@ def summarise(m, rows):
 
 
 def claim(ok, text):
+    """The claim's count and verdict, and envs: the seeds (indices within the condition) where it holds."""
     n = int(np.sum(ok))
-    return dict(claim=text, holds=n, of=int(np.size(ok)), verdict=_modes.verdict(n, np.size(ok)))
+    return dict(claim=text, holds=n, of=int(np.size(ok)), verdict=_modes.verdict(n, np.size(ok)),
+                envs=np.nonzero(np.atleast_1d(ok))[0].tolist())
 
 
 def per_env(m):

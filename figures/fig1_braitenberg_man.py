@@ -38,6 +38,7 @@ import time
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.figures import _humanoid as hu
 from taichi_so.figures import _modes
 
 NAME = "fig1_braitenberg_man"
@@ -110,8 +111,7 @@ def main(argv=None):
                           ("positive", positive, "no c > 0 develops it"),
                           ("decay", decayed, f"c = {C_RUN:g} standing on the ground: the pattern decays"),
                           ("resume", R["running"][run_c], f"c = {C_RUN:g} hung up again: the pattern resumes")):
-        n = int(np.sum(ok))
-        claims[key] = dict(claim=text, holds=n, of=seeds, verdict=_modes.verdict(n, seeds))
+        claims[key] = hu.claim(ok, text)
     claims["c_crit"] = dict(claim="the critical coupling", **critical(H, rows, seeds))
 
     result = dict(figure=NAME, seeds=seeds, seconds=seconds, phase_seconds=phase_s, window_seconds=window,

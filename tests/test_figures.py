@@ -135,7 +135,7 @@ def test_every_figure_has_a_smoke_test():
     from taichi_so import figures
 
     tested = set(TWOWHEELED_FIGURES) | {"fig3_elastic_ground", "autistic_vehicle", "bodies", "claims_table",
-                                        "fig1_braitenberg_man", "sect7_3_start_in_mode", "fig14_reward_forward"} | set(HUMANOID_LEARNING) \
+                                        "fig1_braitenberg_man", "sect7_3_start_in_mode", "fig14_reward_forward", "videos"} | set(HUMANOID_LEARNING) \
         | set(HEXAPOD)
     assert set(figures.names()) == tested
 
@@ -319,3 +319,37 @@ def test_heading_distance_follows_the_trunk_heading():
     pos[:, 1, 0] = 0.5 * t          # env 1 moves sideways
     d = f14.heading_distance([{"base_pos": pos, "base_quat": q}])
     assert d[0] == pytest.approx(2.0) and d[1] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_videos_smoke(tmp_path):
+    """S1 in three 3 s phases, the last second of each drawn at 10 fps: 30 frames of the hung,
+    standing and re-hung Braitenberg man; without a figure JSON the first seed is shown and
+    the index says so."""
+    import numpy as np
+    from PIL import Image
+
+    from taichi_so.figures import videos
+    from taichi_so.logs import read_log
+
+    index = videos.main(["--smoke", "--out", str(tmp_path), "--figures", str(tmp_path)])
+    v = index["S1"]
+    assert v["seed_index"] == 0 and v["holds"] is None and "first seed" in v["note"]
+    with Image.open(v["video"]) as im:
+        assert im.n_frames == 30
+    series, _, cfg = read_log(v["log"])
+    z = series["base_pos"][:, 0, 2]
+    assert cfg["claim"] == "rmp" and series["time"].shape == (30,) and 0.5 < z.min() <= z.max() < 2.0
+
+
+def test_videos_pick_the_first_seed_where_the_claim_holds(tmp_path):
+    import json
+
+    from taichi_so.figures import videos
+
+    v = videos.VIDEOS["S8"]
+    claims = {v.claim: {"holds": 2, "of": 16, "envs": [3, 5]}}
+    (tmp_path / f"{v.figure}_dep.json").write_text(json.dumps({"claims": claims}))
+    assert videos.choose(str(tmp_path), v)[:2] == (3, True)
+    claims[v.claim]["envs"] = []
+    (tmp_path / f"{v.figure}.json").write_text(json.dumps({"claims": claims}))
+    assert videos.choose(str(tmp_path), v)[:2] == (0, False)

@@ -1,0 +1,150 @@
+"""Videos of the HUMANOID and HEXAPOD experiments (the paper's videos S1, S4-S8 and S10): one seed
+per claimed behaviour, re-simulated alone and drawn by `taichi-so animate`.
+
+Each video names a figure, one of its claims and the condition it was judged in. The seed is the
+first one in which the claim held, read from the figure's JSON in --figures (each claim lists
+the seeds where it holds, `envs`); when the JSON is missing, or the claim held in no seed, the
+video shows the condition's first seed and says so. The env is rebuilt alone from the figure's
+own setting and its noise seed (ts.env_seeds(1, 16)[seed]): results are bitwise the same at
+every batch size, so it is the very run that was judged. Phases with another bungee (fig1,
+Sect. 7.3) move the state between simulations by snapshot/restore, as the figure scripts do.
+The last CLIP_S seconds of every phase are recorded at FPS frames per second and drawn.
+
+    taichi-so figure videos [--smoke] [--only S8 ...] [--figures DIR] [--out DIR]
+
+Writes DIR/<video>_<figure>.gif (the run logs beside them) and DIR/videos.json: per video the
+figure, claim, seed, whether the claim holds in it, and the wall times.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import time
+
+import numpy as np
+
+import taichi_so as ts
+from taichi_so.figures import _humanoid as hu
+from taichi_so.figures import _twowheeled as tw
+
+FPS, CLIP_S, SEEDS, SEED = 10.0, 20.0, hu.SEEDS, 1
+SMOKE = dict(seconds=3.0, clip=1.0)
+PAPER = dict(hu.START, **tw.protocol_setting("paper"))
+HANG, STAND = 16.0, 12.5       # bungee_k of fig1/Sect. 7.3's hang and stand phases [N/m]
+
+
+@dataclasses.dataclass
+class Video:
+    figure: str
+    claim: str                 # key in the figure JSON's claims
+    body: str
+    controller: str
+    params: dict
+    phases: tuple = ((hu.SECONDS, {}),)     # (seconds, body parameters of the phase)
+    what: str = ""
+
+
+VIDEOS = {
+    "S1": Video("fig1_braitenberg_man", "rmp", "humanoid", "fixed",
+                dict(power_factor=0.6, s4avg=15.0, noise=0.01, noise_seconds=5.0, c=-1.2),
+                ((120.0, dict(bungee_k=HANG)), (60.0, dict(bungee_k=STAND)), (60.0, dict(bungee_k=HANG))),
+                what="the Braitenberg man's running motion pattern: hung, standing, hung again"),
+    "S4": Video("fig8_bungee_least_biased", "dep urate=0.001: emerges", "humanoid", "dep", dict(PAPER, urate=0.001),
+                what="the least biased start on the bungee: a whole-body pattern"),
+    "S5": Video("fig10_yaw_sensor", "dep urate=0.001: loops", "humanoid_rot", "dep", dict(PAPER, urate=0.001),
+                what="the lateral-axis rotation sensor: looping"),
+    "S6": Video("sect7_3_start_in_mode", "ulr eps=0.001: resumes", "humanoid", "ulr",
+                dict(c_init=-1.2, h_init=0.0, s4avg=15.0, power_factor=0.6, noise=0.01, noise_seconds=5.0, eps=0.001),
+                ((600.0, dict(bungee_k=HANG)), (60.0, dict(bungee_k=STAND)), (60.0, dict(bungee_k=HANG))),
+                what="started in the running pattern with learning on: hung, standing, hung again"),
+    "S7": Video("fig11_hexapod_sway", "dep urate=0.001: sways", "hexapod", "dep", dict(PAPER, urate=0.001),
+                ((60.0, {}),), what="the hexapod's first minute after the drop (the swaying phase)"),
+    "S8": Video("fig12_hexapod_jump", "dep urate=0.001: jumps", "hexapod", "dep", dict(PAPER, urate=0.001),
+                what="the hexapod's jumping pattern"),
+    "S10": Video("fig14_reward_forward", "dep: forward jumping", "hexapod", "dep",
+                 dict(PAPER, urate=0.001, reward_gain=10.0),
+                 what="jumping guided by the forward-velocity reward"),
+}
+
+
+def figure_json(figdir, v):
+    """The figure's JSON that holds the claim (the all-rules file or the rule's own), or None."""
+    for stem in (v.figure, f"{v.figure}_{v.controller}"):
+        path = os.path.join(figdir, stem + ".json")
+        if os.path.exists(path):
+            with open(path) as fh:
+                d = json.load(fh)
+            if v.claim in d.get("claims", {}):
+                return path, d["claims"][v.claim]
+    return None, None
+
+
+def choose(figdir, v):
+    """(seed index, holds, note)."""
+    path, c = figure_json(figdir, v)
+    if c is None:
+        return 0, None, f"no {v.figure} JSON with claim '{v.claim}' in {figdir}: the first seed"
+    if "envs" not in c:
+        return 0, None, f"{path} predates per-seed claims: the first seed"
+    if not c["envs"]:
+        return 0, False, f"the claim held in no seed of {path}: the first seed"
+    return int(c["envs"][0]), True, f"the first seed where the claim holds ({path})"
+
+
+def run(v, seed_index, out_dir, name, seconds=None, clip=CLIP_S):
+    """Simulate the env alone through its phases; write its log; returns (log path, wall s)."""
+    env_seed = ts.env_seeds(SEED, SEEDS)[seed_index]
+    t0, sim, parts = time.time(), None, []
+    for sec, body_params in v.phases:
+        sec = seconds or sec
+        nxt = ts.Simulation(v.body, envs=1, seed=[env_seed], controller=v.controller, params=dict(v.params, **body_params))
+        if sim is not None:
+            nxt.restore(sim.snapshot())
+        sim = nxt
+        every = max(1, int(round(1.0 / (FPS * sim.dt))))
+        total, shown = int(round(sec / sim.dt)), int(round(min(clip, sec) / sim.dt)) // every * every
+        sim.run(steps=total - shown, record=())
+        parts.append(sim.run(steps=shown, record=("base", "joints"), record_every=every))
+    series = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    log = os.path.join(out_dir, name + ".npz")
+    from taichi_so.logs import write_log
+    write_log(log, sim, series, extra=dict(video=name, figure=v.figure, claim=v.claim, seed_index=seed_index))
+    return log, time.time() - t0, dict(sim.diverged)
+
+
+def main(argv=None):
+    from taichi_so.plots import animate_log
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--smoke", action="store_true", help=f"S1 only, {SMOKE['seconds']:g} s per phase, for the tests")
+    ap.add_argument("--only", nargs="+", choices=sorted(VIDEOS), help="these videos (default all)")
+    ap.add_argument("--figures", default=os.path.join("figures", "out"), help="where the figure JSONs are")
+    ap.add_argument("--out", default=os.path.join("figures", "out", "videos"))
+    args = ap.parse_args(argv)
+    names = args.only or (["S1"] if args.smoke else list(VIDEOS))
+    os.makedirs(args.out, exist_ok=True)
+    index = {}
+    for key in names:
+        v = VIDEOS[key]
+        s, holds, note = choose(args.figures, v)
+        name = f"{key}_{v.figure}"
+        seconds, clip = (SMOKE["seconds"], SMOKE["clip"]) if args.smoke else (None, CLIP_S)
+        log, sim_wall, diverged = run(v, s, args.out, name, seconds, clip)
+        t0 = time.time()
+        gif = animate_log(log, os.path.join(args.out, name + ".gif"), frames=10 ** 6)
+        index[key] = dict(figure=v.figure, claim=v.claim, what=v.what, body=v.body, controller=v.controller,
+                          params=v.params, phases=v.phases, seed_index=s, env_seed=int(ts.env_seeds(SEED, SEEDS)[s]),
+                          holds=holds, note=note, log=log, video=gif, simulate_wall_s=sim_wall,
+                          render_wall_s=time.time() - t0, diverged=diverged)
+        print(f"{key} {v.figure} ({v.claim}): seed {s}, {note}; {gif}", flush=True)
+    path = os.path.join(args.out, "videos.json")
+    with open(path + ".tmp", "w") as fh:
+        json.dump(index, fh, indent=1, default=tw._jsonable)
+    os.replace(path + ".tmp", path)
+    return index
+
+
+if __name__ == "__main__":
+    main()
