@@ -1,4 +1,4 @@
-"""HEXAPOD (LPZRobots Hexapod, robots_spec.md section 6; paper section 8): a box trunk with two
+"""HEXAPOD (LPZRobots Hexapod; paper section 8): a box trunk with two
 passive whiskers and six legs, 18 motors.
 
 World orientation at the start: the robot walks along +x (whiskers in front), y is its left,
@@ -10,12 +10,12 @@ horizontal axis across the coxa -- "up/down" --, then `coxa_xx` turning about th
 vertical at q = 0 -- "front/back"), a knee hinge `tibia_xx` and a passive tarsus hinge
 `tarsus_xx` (a linear spring-damper), both parallel to the hip's up/down axis. Each whisker
 has two passive spring hinges (`whisker1_x`, nearly vertical axis: sideways swing;
-`whisker2_x`, nearly lateral axis: up/down swing); robots_spec.md section 8.3 reads the
+`whisker2_x`, nearly lateral axis: up/down swing); this project reads the
 paper's "two passive whisker joints" as two whiskers, and that is what is built here.
 
 Joint angles, on both sides alike (the mirror maps every joint of a leg onto the partner's
 joint with sign +1): hip up/down > 0 raises the leg, hip front/back > 0 swings it backward,
-knee > 0 opens it (foot outward). q = 0 is the pose of robots_spec.md section 6.2: coxae
+knee > 0 opens it (foot outward). q = 0 is LPZRobots' start pose: coxae
 horizontal (front and hind ones turned leg_spreading toward the front/back), tibiae bent
 tibia_bend down, tarsi bent tarsus_bend further outward.
 

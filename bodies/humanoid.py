@@ -1,5 +1,5 @@
-"""HUMANOID (LPZRobots Skeleton, robots_spec.md section 4): the DANCE humanoid model (5.632 kg,
-1.77 m) with 17 velocity-controlled position servos (section 3.3), hung on a vertical bungee
+"""HUMANOID (LPZRobots Skeleton): the DANCE humanoid model (5.632 kg,
+1.77 m) with 17 velocity-controlled position servos, hung on a vertical bungee
 rope (the paper's Braitenberg man, Sect. 3, and Sect. 7). LPZRobots' 17 bodies are 14 rigid
 segments here (the Neck is merged into the Thorax and each hand into its forearm: they are
 fixed joints there) plus 4 massless links of the universal joints.
@@ -7,9 +7,8 @@ fixed joints there) plus 4 massless links of the universal joints.
 Bodies
   humanoid        bungee on the Thorax, 17 DOF (default)
   humanoid_fixed  Thorax fixed to the world at the start pose, extra back side-bend joint,
-                  18 DOF, no rope (the paper's Fig. 9; robots_spec.md sections 4.5, 8.2)
-  humanoid_rot    bungee, 17 DOF, plus the trunk rotation-velocity sensor (Fig. 10,
-                  section 4.7): 18 sensors, 17 motors
+                  18 DOF, no rope (the paper's Fig. 9)
+  humanoid_rot    bungee, 17 DOF, plus the trunk rotation-velocity sensor (Fig. 10): 18 sensors, 17 motors
 The three differ only in the defaults of the shared switches `fixed`, `back_side_bend` and
 `rotation_sensor`; any combination can be asked for with any of the names.
 

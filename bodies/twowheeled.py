@@ -1,4 +1,4 @@
-"""TWOWHEELED (LPZRobots Nimm2, robots_spec.md section 5): a capsule trunk along the driving
+"""TWOWHEELED (LPZRobots Nimm2): a capsule trunk along the driving
 direction x and two sphere wheels on a common axle, each driven by a velocity motor.
 
 Sensors are the wheel rates / motor_speed, motors set the target wheel rate motor_speed*u
@@ -8,7 +8,7 @@ paper's Figs. 3 and 7). Left wheel (+y) is channel 0, right wheel (-y) channel 1
 channel (for reward-guided learning) is the trunk's forward speed.
 
 Fore-aft asymmetry. The paper's "1.5:1.75" (Fig. 7, right) is not in LPZRobots' sources
-(robots_spec.md section 5.4). This project reads it as the ratio of the trunk's extents in
+(nor is it in the Nimm2 code). This project reads it as the ratio of the trunk's extents in
 front of and behind the axle (tip to axle : axle to tip = 1.5 : 1.75), i.e. the axle sits
 0.5*(1 - rho)/(1 + rho) = 3.8 cm ahead of the trunk centre for rho = 1.5/1.75; set it with
 fore_aft_ratio (or directly with wheel_offset). Ground hardness and elasticity are the run

@@ -19,10 +19,11 @@ import os
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.bodies.twowheeled import TRUNK_CYLINDER, TRUNK_RADIUS
 
 OUT = os.path.join("figures", "out")
 SIZES = (1.0, 1.2)
-G, MASS, K = 9.81, 4.4, 100 * 40 * 40 / 80     # rubber(40) wheels on the default plastic(40) ground
+G = 9.81
 
 
 def axes(quat):
@@ -42,18 +43,24 @@ def measure(seconds):
     t, pos, quat = out["time"], out["base_pos"], out["base_quat"]
     fwd, lat = axes(quat)
     pitch, roll = np.degrees(np.arcsin(fwd[..., 2])), np.degrees(np.arcsin(lat[..., 2]))
-    half_cyl, r_trunk = 0.25, 0.25
+    half_cyl, r_trunk = TRUNK_CYLINDER / 2, TRUNK_RADIUS
     clearance = pos[..., 2] - half_cyl * np.abs(fwd[..., 2]) - r_trunk
     late = t > 0.75 * seconds          # on the settled circle
+    m = sim.model                      # each wheel carries half the weight on its contact spring
+    owner = np.repeat(np.arange(m.nb), m.contact_count)
+    wheel = next(j for j, b in enumerate(owner) if m.segment_names[b].startswith("wheel"))
+    mass, k, layer = m.total_mass(), m.arrays["contact_k"][:, wheel], sim.params["contact_layer"]
     res = {"seconds": seconds, "wheel_sizes": list(SIZES), "rest": {}, "driving": {}}
     for i, size in enumerate(SIZES):
         r = 0.25 * size
         res["rest"][str(size)] = dict(sink_mm=1e3 * (r - pos[-1, i, 2]),
-                                      formula_mm=1e3 * (MASS * G / 2 / K + 0.001),
+                                      formula_mm=1e3 * (mass[i] * G / 2 / k[i] + layer[i]),
                                       trunk_clearance_mm=1e3 * clearance[-1, i])
         e = i + 2
         sink = r - pos[-1, i, 2]
-        touch = (size - 1.0) - 4.0 * sink            # robots_spec 5.4: sin(theta) = size - 1 - 4 sink
+        # the trunk's end sphere (radius r_trunk, half_cyl from the axle) reaches the ground when
+        # the axle height r - sink minus half_cyl sin(pitch) is r_trunk
+        touch = (r - sink - r_trunk) / half_cyl
         res["driving"][str(size)] = dict(
             touchdown_pitch_deg=float(np.degrees(np.arcsin(touch))) if touch > 0 else 0.0,
             speed_m_s=float(np.linalg.norm(out["base_vel"][late, e, :2], axis=-1).mean()),

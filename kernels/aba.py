@@ -1,4 +1,4 @@
-"""Featherstone's articulated-body algorithm in world coordinates (physics_design.md 3.3).
+"""Featherstone's articulated-body algorithm in world coordinates (docs/physics.md).
 
 Backward pass from the leaves: each body's articulated inertia and bias force are its own
 (with the implicit contact impedance of kernels/forces.py) plus the pairwise tree sum of its children's contributions (children are contiguous in

@@ -12,9 +12,7 @@ constant (no implicit term).
 """
 import taichi as ti
 
-ACT_VELOCITY = 1
-ACT_POSITION = 2
-ACT_SERVO_VEL = 3
+from ..enums import ACT_POSITION, ACT_VELOCITY
 
 
 @ti.func

@@ -3,7 +3,7 @@ motor commands), Scratch (recomputed every substep).
 
 Every per-env field is indexed f[e, ...] with the env first. The memory layout is a
 switch: env-major on CPU (each thread walks its own env's memory), env-fastest on GPU
-(coalesced), physics_design.md section 3.1. All fields of a batch live in one SNode tree
+(coalesced). All fields of a batch live in one SNode tree
 that `Fields.destroy` frees.
 """
 import taichi as ti

@@ -15,7 +15,7 @@ import taichi as ti
 
 from . import spatial as sp
 
-REVOLUTE = 1
+from ..enums import JOINT_REVOLUTE
 
 
 @ti.func
@@ -56,7 +56,7 @@ def forward_kinematics(m: ti.template(), s: ti.template(), w: ti.template(), e, 
             a = Rl @ (J @ k)
             qb, qdb = s.q[e, b], s.qd[e, b]
             S = sp.vec6(0.0)
-            if m.jtype[b] == REVOLUTE:
+            if m.jtype[b] == JOINT_REVOLUTE:
                 R = Rl @ J @ sp.rotation(k, qb)
                 p = w.p[e, lam] + Rl @ m.joint_anchor[e, b]
                 S = sp.join(a, p.cross(a))

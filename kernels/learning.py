@@ -5,7 +5,7 @@ DEP, whose state differs, is `kernels/dep.py`.
     forward model x' = A y + S x + b            A: n×m, S: n×n, b: n
 
 `LearningKernel(ns, nm, rule)` plugs into the engine like the fixed controllers of
-`kernels/controllers.py` (allocate / act / record); `rule` ("ulr", "homeokinesis", "pimax") is a
+`kernels/fixed_controllers.py` (allocate / act / record); `rule` ("ulr", "homeokinesis", "pimax") is a
 Python constant, so the rule is chosen by `ti.static` branches at compile time. One call of
 `act` is one controller call k of docs/learning.md: smooth, learn, act, shift.
 
@@ -30,6 +30,7 @@ is formed by transforming the columns, then the rows, of Σ (each step exact und
 """
 import taichi as ti
 
+from ..enums import PAIR_A, PAIR_B, PAIR_SINGLE
 from . import spatial as sp
 
 RULES = ("ulr", "homeokinesis", "pimax")
@@ -49,8 +50,6 @@ PIMAX_DAMPING_CLIP = 0.05     # LPZRobots clips the damping increment of C at 0.
 def kernel_params(rule):
     return PIMAX_KERNEL_PARAMS if rule == "pimax" else KERNEL_PARAMS
 
-# pair_role values
-SINGLE, PAIR_A, PAIR_B = 0, 1, 2
 
 
 @ti.func
@@ -255,7 +254,7 @@ class LearningKernel(TreeSums):
         """K += λ T Tᵀ (diagonal: 2 on paired channels, 1 on singles)."""
         for i in range(self.nm):
             d = 1.0
-            if self.pair_role[i] != SINGLE:
+            if self.pair_role[i] != PAIR_SINGLE:
                 d = 2.0
             self.K[e, i, i] = self.K[e, i, i] + lam * d
 
@@ -354,7 +353,7 @@ class LearningKernel(TreeSums):
             for b in range(a + 1):
                 self.Kn[e, a, b] = pair_forward(self.s_role[a], self.s_sign[a], self.TS[e, a, b], self.TS[e, p, b])
             d = 1.0
-            if self.s_role[a] != SINGLE:
+            if self.s_role[a] != PAIR_SINGLE:
                 d = 2.0
             self.Kn[e, a, a] = self.Kn[e, a, a] + ridge * d
             self.rhs_n[e, a] = pair_forward(self.s_role[a], self.s_sign[a], self.dxp[e, a], self.dxp[e, p])

@@ -9,31 +9,26 @@ import taichi as ti
 from . import rng
 from . import spatial as sp
 
-JOINT_ANGLE = 0
-JOINT_RATE = 1
-BODY_ANGVEL = 2
-BODY_LINVEL = 3
-BODY_LINVEL_WORLD = 4
-MAP = 5
+from ..enums import SENSOR_BODY_ANGVEL, SENSOR_BODY_LINVEL_WORLD, SENSOR_JOINT_ANGLE, SENSOR_JOINT_RATE, SENSOR_MAP
 
 
 @ti.func
 def channel_value(s: ti.template(), w: ti.template(), e, kind, b, axis, center):
     """The unscaled value of a sensor-like channel of kind `kind` on segment (or map channel) b."""
     val = 0.0
-    if kind == JOINT_ANGLE:
+    if kind == SENSOR_JOINT_ANGLE:
         val = s.q[e, b] - center
-    elif kind == JOINT_RATE:
+    elif kind == SENSOR_JOINT_RATE:
         val = s.qd[e, b]
-    elif kind == MAP:
+    elif kind == SENSOR_MAP:
         val = s.world_x[e, b]
     else:
         v = w.v[e, b]
         om = sp.top(v)
         ax = axis
-        if kind != BODY_LINVEL_WORLD:
+        if kind != SENSOR_BODY_LINVEL_WORLD:
             ax = w.R[e, b] @ ax
-        if kind == BODY_ANGVEL:
+        if kind == SENSOR_BODY_ANGVEL:
             val = om.dot(ax)
         else:
             val = (sp.bottom(v) + om.cross(w.com_w[e, b])).dot(ax)

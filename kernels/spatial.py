@@ -1,4 +1,4 @@
-"""Spatial algebra in the world frame about the origin O (physics_design.md section 3.3).
+"""Spatial algebra in the world frame about the origin O (docs/physics.md, "Notation").
 
 Motion vectors v = (w; v_O), force vectors f = (n_O; f). Every function here is a pure
 ti.func on small local vectors; 6x6 is the largest local matrix.

@@ -18,23 +18,9 @@ import numpy as np
 
 from .errors import BodyError
 
-JOINT_REVOLUTE = 1
-JOINT_PRISMATIC = 2
-
-ACT_NONE = 0
-ACT_VELOCITY = 1      # velocity motor: target rate = scale*u, torque cap
-ACT_POSITION = 2      # PD(+I) position servo: target angle from u, torque cap
-ACT_SERVO_VEL = 3     # velocity-controlled position servo (LPZRobots OneAxisServoVel)
-
-SENSOR_JOINT_ANGLE = 0   # scale*(q - center)
-SENSOR_JOINT_RATE = 1    # scale*qd
-SENSOR_BODY_ANGVEL = 2   # scale * (omega . R axis_local), axis in the body frame
-SENSOR_BODY_LINVEL = 3   # scale * (v_com . R axis_local)
-SENSOR_BODY_LINVEL_WORLD = 4  # scale * (v_com . axis_world)
-SENSOR_MAP = 5           # scale * x_i of a map world (the autistic vehicle's wheel rate)
-SENSOR_KINDS = {"joint_angle": SENSOR_JOINT_ANGLE, "joint_rate": SENSOR_JOINT_RATE,
-                "body_angvel": SENSOR_BODY_ANGVEL, "body_linvel": SENSOR_BODY_LINVEL,
-                "body_linvel_world": SENSOR_BODY_LINVEL_WORLD}
+from .enums import (ACT_NONE, ACT_POSITION, ACT_SERVO_VEL, ACT_VELOCITY, JOINT_KINDS,  # noqa: F401 (B.* names)
+                    JOINT_PRISMATIC, JOINT_REVOLUTE, SENSOR_BODY_ANGVEL, SENSOR_BODY_LINVEL,
+                    SENSOR_BODY_LINVEL_WORLD, SENSOR_JOINT_ANGLE, SENSOR_JOINT_RATE, SENSOR_KINDS, SENSOR_MAP)
 
 
 @dataclass
@@ -60,7 +46,7 @@ class Material:
 
 def contact_params(a: Material, b: Material):
     """Spring k [N/m], damper c [N s/m], friction mu, slip [m/(s N)] of one contact
-    point between materials a and b (LPZRobots' formulas, robots_spec.md section 2)."""
+    point between materials a and b (LPZRobots' formulas; docs/physics.md, "The ground and the contact materials")."""
     h1, h2 = a.hardness, b.hardness
     k = 100.0 * h1 * h2 / (h1 + h2)
     c = 50.0 * ((1.0 - a.elasticity) * h2 + (1.0 - b.elasticity) * h1) / (h1 + h2)
@@ -174,7 +160,7 @@ class BodyBuilder:
         `anchor` is in the parent frame, `axis` in the child frame (the parent frame turned by
         `rot`; the same as the parent frame when rot is None); `limit` = (lo, hi); `spring` =
         (k, c, q_rest)."""
-        jt = {"revolute": JOINT_REVOLUTE, "prismatic": JOINT_PRISMATIC}.get(joint)
+        jt = JOINT_KINDS.get(joint)
         if jt is None:
             raise BodyError(f"{self.source}: segment '{name}': joint must be 'revolute' or 'prismatic', got '{joint}'")
         ax = _vec(axis, 3, f"{name}.axis")

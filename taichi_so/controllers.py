@@ -1,5 +1,5 @@
 """Controllers as the Simulation sees them: a parameter table, the kernel object that runs
-inside the fused step (`kernels/controllers.py`), its state for snapshots, and how that
+inside the fused step (`kernels/fixed_controllers.py`), its state for snapshots, and how that
 state mirrors.
 
 Controllers of the engine: "constant" (y = u), "sine" (open loop), "fixed"
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .enums import PAIR_A, PAIR_B
 from .errors import ParamError
 from .transfer import put
 from .params import Param
@@ -42,6 +43,13 @@ class Controller:
     def state(self, kernel) -> dict:
         """Name -> field of everything that defines the controller's future."""
         return {}
+
+    OUTPUTS: dict = {}    # state arrays `replay` can record: name -> per-env shape, "m" motors, "n" sensors
+
+    def output_shapes(self, ns, nm) -> dict:
+        """Name -> per-env shape of each state array `replay` can record (y is always there)."""
+        dims = {"m": nm, "n": ns}
+        return {name: tuple(dims[c] for c in shape) for name, shape in self.OUTPUTS.items()}
 
     def mirror_state(self, snap: dict, mm) -> dict:
         return dict(snap)
@@ -73,7 +81,7 @@ class Constant(Controller):
     PARAMS = {"u": Param(0.0, -1.0, 1.0, "constant motor command for every motor")}
 
     def make_kernel(self, ns, nm):
-        from .kernels.controllers import ConstantKernel
+        from .kernels.fixed_controllers import ConstantKernel
         return ConstantKernel(ns, nm)
 
     def init_state(self, k, p, envs):
@@ -90,7 +98,7 @@ class Sine(Controller):
               "phase": Param(0.0, -1e3, 1e3, "phase step between consecutive motors [rad]")}
 
     def make_kernel(self, ns, nm):
-        from .kernels.controllers import SineKernel
+        from .kernels.fixed_controllers import SineKernel
         return SineKernel(ns, nm)
 
     def init_state(self, k, p, envs):
@@ -106,6 +114,7 @@ class Linear(Controller):
     """y = tanh(C x + h), fixed (no learning). C defaults to c*I (the Braitenberg wiring);
     pass C of shape (m, n) or (E, m, n) and h of shape (m,) or (E, m) to set them directly."""
     name = "fixed"
+    OUTPUTS = {"C": "mn", "h": "m"}
     PARAMS = {"c": Param(0.0, -100.0, 100.0, "diagonal of C = c*I"),
               "h0": Param(0.0, -100.0, 100.0, "initial bias h (all motors)"),
               "s4avg": Param(1.0, 1.0, 1e6, "sensor averaging x̄ <- x̄ + (x - x̄)/s4avg (1 = none)")}
@@ -115,7 +124,7 @@ class Linear(Controller):
         self.h = None if h is None else np.asarray(h, dtype=np.float64)
 
     def make_kernel(self, ns, nm):
-        from .kernels.controllers import LinearKernel
+        from .kernels.fixed_controllers import LinearKernel
         return LinearKernel(ns, nm)
 
     def initial_C(self, p, envs, nm, ns):
@@ -314,7 +323,7 @@ def pair_basis(m, partner=None, sign=None, what="motor"):
             raise ParamError(f"controller: the {what} mirror map must be an involution with equal "
                              "signs of ±1 on partners")
         if p != i:
-            role[i] = 1 if i < p else 2
+            role[i] = PAIR_A if i < p else PAIR_B
             part[i] = p
             sgn[i] = sign[i]
     return role, part, sgn
@@ -335,6 +344,7 @@ class Learning(Controller):
     PARAMS = LEARNING_PARAMS
     INIT_PARAMS = LEARNING_INIT_PARAMS   # read at k = 0 only
     STATE = LEARNING_STATE
+    OUTPUTS = {"C": "mn", "h": "m", "A": "nm", "S": "nn", "b": "n", "xbar": "n", "rbar": ""}
 
     def __init__(self):
         self.motor_mirror = None   # (partner, sign) of the motor channels, or None
@@ -425,6 +435,7 @@ class PiMax(Learning):
     PARAMS = PIMAX_PARAMS
     INIT_PARAMS = PIMAX_INIT_PARAMS
     STATE = PIMAX_STATE
+    OUTPUTS = dict(Learning.OUTPUTS, Sigma="nn")
 
 
 def mirror_last(a, partner, sign):
@@ -451,6 +462,7 @@ class DEP(Controller):
     PARAMS = DEP_PARAMS
     INIT_PARAMS = DEP_INIT_PARAMS
     STATE = DEP_STATE
+    OUTPUTS = {"C": "mn", "C_upd": "mn", "h": "m", "A": "nm", "xbar": "n", "rbar": ""}
 
     def make_kernel(self, ns, nm):
         from .kernels.dep import DEPKernel

@@ -109,6 +109,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import builder as B
+from . import enums
 from .errors import BodyError, ParamError
 from .params import RUN_PARAMS, resolve
 
@@ -156,7 +157,7 @@ def _poses(spec, q):
     R[0], p[0] = np.asarray(segs[0].rot, float), np.asarray(segs[0].anchor, float)
     for b in range(1, len(segs)):
         s, lam = segs[b], segs[b].parent
-        if s.joint == B.JOINT_REVOLUTE:
+        if s.joint == enums.JOINT_REVOLUTE:
             R[b] = R[lam] @ s.rot @ _rodrigues(s.axis, q[b])
             p[b] = p[lam] + R[lam] @ s.anchor
         else:
@@ -188,7 +189,7 @@ def _jacobians(spec, q, R, p):
             Jw[:, 3:6] = np.eye(3)
         for j in chain[b]:
             col = nbase + j - 1
-            if segs[j].joint == B.JOINT_REVOLUTE:
+            if segs[j].joint == enums.JOINT_REVOLUTE:
                 Jv[:, col] = np.cross(axes[j], c - p[j])
                 Jw[:, col] = axes[j]
             else:
@@ -244,9 +245,9 @@ def invweights(spec):
 
 # -- controls ----------------------------------------------------------------------------------
 def _ctrl_range(act):
-    if act["type"] == B.ACT_VELOCITY:
+    if act["type"] == enums.ACT_VELOCITY:
         return -act["scale"], act["scale"]
-    if act["type"] == B.ACT_POSITION and act["scale"] == 0.0:       # u*hi for u > 0, -u*lo for u < 0
+    if act["type"] == enums.ACT_POSITION and act["scale"] == 0.0:       # u*hi for u > 0, -u*lo for u < 0
         lo, hi = act["lo"], act["hi"]
         return min(lo, hi, 0.0), max(lo, hi, 0.0)
     return act["lo"], act["hi"]
@@ -259,9 +260,9 @@ def command_to_ctrl(spec, u):
     for i, b in enumerate(spec.motors):
         a = spec.segments[b].actuator
         ui = u[..., i]
-        if a["type"] == B.ACT_VELOCITY:
+        if a["type"] == enums.ACT_VELOCITY:
             out[..., i] = a["scale"] * ui
-        elif a["type"] == B.ACT_POSITION and a["scale"] == 0.0:
+        elif a["type"] == enums.ACT_POSITION and a["scale"] == 0.0:
             out[..., i] = np.where(ui > 0.0, ui * a["hi"], -ui * a["lo"])
         else:
             out[..., i] = (a["hi"] + a["lo"]) / 2 + ui * (a["hi"] - a["lo"]) / 2
@@ -357,7 +358,7 @@ def export(body, params=None, *, contact_impedance: float = CONTACT_IMPEDANCE) -
 
     def joint_xml(b, ind):
         s = segs[b]
-        attrs = [f'name="{s.name}"', 'type="hinge"' if s.joint == B.JOINT_REVOLUTE else 'type="slide"',
+        attrs = [f'name="{s.name}"', 'type="hinge"' if s.joint == enums.JOINT_REVOLUTE else 'type="slide"',
                  f'axis="{_v(s.axis)}"']
         if s.armature > 0:
             attrs.append(f'armature="{_f(s.armature)}"')
@@ -469,9 +470,9 @@ def export(body, params=None, *, contact_impedance: float = CONTACT_IMPEDANCE) -
         cap = a["cap"]
         common = f'name="{spec.motor_names[i]}" joint="{segs[b].name}" ctrlrange="{_f(lo)} {_f(hi)}" ' \
                  f'forcerange="{_f(-cap)} {_f(cap)}"'
-        if a["type"] == B.ACT_VELOCITY:
+        if a["type"] == enums.ACT_VELOCITY:
             acts.append(f'    <velocity {common} kv="{_f(a["gain"])}"/>')
-        elif a["type"] == B.ACT_POSITION:
+        elif a["type"] == enums.ACT_POSITION:
             if a["ki"] != 0.0:
                 acts.append(f'    <!-- {spec.motor_names[i]}: the integral term ki = {a["ki"]:g} is dropped -->')
             acts.append(f'    <position {common} kp="{_f(a["gain"])}" kv="{_f(a["damp"])}"/>')

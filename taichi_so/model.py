@@ -5,8 +5,8 @@ shared by the batch; every continuous number (masses, sizes, stiffnesses, gains,
 initial pose) has a leading env axis, so a batch can sweep body parameters. The Model is
 constant during a run (MuJoCo's mjModel); `kernels/fields.py` copies it into Taichi fields.
 
-`compile_model` also checks the two orderings that make the mirror symmetry exact
-(physics_design.md R1/R2): bodies in breadth-first topological order, so the children of a
+`compile_model` also checks the two orderings that make the mirror symmetry exact:
+bodies in breadth-first topological order, so the children of a
 segment are contiguous; and every pairwise sum tree the kernels use (children into a
 parent, contact wrenches on a segment, sensor channels in the controller) mapped onto
 itself by each declared mirror. It derives the mirror maps (partners and signs) of
@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import builder as B
+from . import enums
 from .errors import BodyError
 
 MIRROR_DIAG = {"y": np.array([1.0, -1.0, 1.0]), "x": np.array([-1.0, 1.0, 1.0])}
@@ -233,7 +234,7 @@ def compile_model(name: str, specs: list[B.BodySpec], source: str, ground: dict)
         if np.any(A[key] < 0):
             raise BodyError(f"{source}: '{key}' must be >= 0")
     for b in range(1, nb):
-        if segs[b].joint == B.JOINT_REVOLUTE and np.any(A["armature"][:, b] <= 0) and np.any(A["mass"][:, b] == 0):
+        if segs[b].joint == enums.JOINT_REVOLUTE and np.any(A["armature"][:, b] <= 0) and np.any(A["mass"][:, b] == 0):
             raise BodyError(f"{source}: massless segment '{segs[b].name}' needs armature > 0")
 
     model = Model(
@@ -314,7 +315,7 @@ def _mirror_map(model: Model, plane: str, pairs, contact_body, source) -> Mirror
         minus_mk = _close(-M * k, kp)
         if not (same_as_mk or minus_mk):
             fail(f"joint axis of '{names[p]}' is not +-mirror of the axis of '{names[b]}'")
-        if model.jtype[b] == B.JOINT_REVOLUTE:
+        if model.jtype[b] == enums.JOINT_REVOLUTE:
             s = -1.0 if same_as_mk else 1.0
         else:
             s = 1.0 if same_as_mk else -1.0
@@ -330,7 +331,7 @@ def _mirror_map(model: Model, plane: str, pairs, contact_body, source) -> Mirror
                         ("act_center", s), ("act_halfwidth", 1)):
             if not _close(sg * A[key][:, b], A[key][:, p]):
                 fail(f"'{names[p]}'.{key} is not the mirror of '{names[b]}'.{key}")
-        if model.act_type[b] == B.ACT_POSITION and A["act_scale"][0, b] == 0 and s < 0:
+        if model.act_type[b] == enums.ACT_POSITION and A["act_scale"][0, b] == 0 and s < 0:
             if not (_close(-A["act_hi"][:, b], A["act_lo"][:, p])):
                 fail(f"servo range of '{names[p]}' does not mirror that of '{names[b]}'")
 
@@ -361,7 +362,7 @@ def _mirror_map(model: Model, plane: str, pairs, contact_body, source) -> Mirror
     for i in range(ns):
         kind, b = model.sensor_kind[i], model.sensor_seg[i]
         found = False
-        if kind == B.SENSOR_MAP:   # a map world's only symmetry: x -> -x
+        if kind == enums.SENSOR_MAP:   # a map world's only symmetry: x -> -x
             spart[i], ssign[i] = i, -1.0
             continue
         for j in range(ns):
@@ -369,16 +370,16 @@ def _mirror_map(model: Model, plane: str, pairs, contact_body, source) -> Mirror
                 continue
             if not _close(A["sensor_scale"][:, i], A["sensor_scale"][:, j]):
                 continue
-            if kind in (B.SENSOR_JOINT_ANGLE, B.SENSOR_JOINT_RATE):
+            if kind in (enums.SENSOR_JOINT_ANGLE, enums.SENSOR_JOINT_RATE):
                 s = jsign[b]
-                if kind == B.SENSOR_JOINT_ANGLE and not _close(s * A["sensor_center"][:, i], A["sensor_center"][:, j]):
+                if kind == enums.SENSOR_JOINT_ANGLE and not _close(s * A["sensor_center"][:, i], A["sensor_center"][:, j]):
                     continue
             else:
                 ax, axj = A["sensor_axis"][:, i], A["sensor_axis"][:, j]
                 if _close(M * ax, axj):
-                    s = -1.0 if kind == B.SENSOR_BODY_ANGVEL else 1.0
+                    s = -1.0 if kind == enums.SENSOR_BODY_ANGVEL else 1.0
                 elif _close(-M * ax, axj):
-                    s = 1.0 if kind == B.SENSOR_BODY_ANGVEL else -1.0
+                    s = 1.0 if kind == enums.SENSOR_BODY_ANGVEL else -1.0
                 else:
                     continue
             spart[i], ssign[i], found = j, s, True

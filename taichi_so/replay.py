@@ -28,7 +28,6 @@ from . import runtime
 from .errors import ParamError
 from .params import check_table_values
 
-STATE_OUTPUTS = ("C", "h", "A", "S", "b", "xbar", "rbar", "Sigma", "C_upd")
 MAX_CHUNK = 1024
 MAX_CHUNK_DOUBLES = 4_000_000
 
@@ -67,7 +66,7 @@ def _chunk(T, E, per_call):
 
 
 def _replayer(ctrl, E, n, m, chunk, outputs):
-    from .kernels.replay import Replayer
+    from .kernels.replayer import Replayer
 
     env_fastest = runtime.info()["arch"] not in ("x64", "arm64")
     key = (ctrl.kernel_key(), E, n, m, chunk, tuple(outputs), env_fastest)
@@ -100,16 +99,15 @@ def replay(controller, sensors, params=None, rewards=None, m=None, mirror=None, 
             raise ParamError(f"replay: rewards must have shape ({T}, {E}), got {r.shape}")
     sched = _schedules(ctrl, params, T, E)
 
-    names = _state_names(ctrl)
+    shapes = dict(y=(m,), **ctrl.output_shapes(n, m))
     if outputs is None:
-        outputs = ["y"] + [k for k in STATE_OUTPUTS if k in names]
+        outputs = list(shapes)
     outputs = [outputs] if isinstance(outputs, str) else list(outputs)
     for name in outputs:
-        if name != "y" and (name not in STATE_OUTPUTS or name not in names):
-            have = ", ".join(["y"] + [k for k in STATE_OUTPUTS if k in names])
-            raise ParamError(f"replay: controller '{ctrl.name}' has no output '{name}'; allowed: {have}")
+        if name not in shapes:
+            raise ParamError(f"replay: controller '{ctrl.name}' has no output '{name}'; allowed: {', '.join(shapes)}")
     state_outputs = [k for k in outputs if k != "y"]
-    per_call = n + 1 + sum(_size(k, n, m) for k in outputs)
+    per_call = n + 1 + sum(int(np.prod(shapes[k])) for k in outputs)
     c = int(chunk) if chunk is not None else _chunk(T, E, per_call)
     if c < 1:
         raise ParamError(f"replay: chunk must be a positive integer, got {chunk}")
@@ -145,16 +143,3 @@ def replay(controller, sensors, params=None, rewards=None, m=None, mirror=None, 
     if "y" in out:
         out["y"] = out["y"][..., :m]
     return out
-
-
-def _state_names(ctrl):
-    if hasattr(ctrl, "STATE"):
-        return set(ctrl.STATE)
-    if isinstance(ctrl, ctl.Linear):
-        return {"C", "h"}
-    return set()
-
-
-def _size(name, n, m):
-    return {"y": m, "C": m * n, "h": m, "A": n * m, "S": n * n, "b": n, "xbar": n, "rbar": 1, "Sigma": n * n,
-            "C_upd": m * n}[name]

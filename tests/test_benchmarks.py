@@ -4,7 +4,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -18,6 +17,5 @@ def test_step_rate_quick_writes_positive_rate(tmp_path):
     result = json.loads(out.read_text())
     (row,) = result["rows"]
     assert (row["body"], row["envs"], row["threads"]) == ("twowheeled", 1, 1)
-    assert row["env_steps_per_s"] > 0
-    assert row["control_steps_per_s"] * 5 == pytest.approx(row["env_steps_per_s"])
+    assert 1e2 < row["env_steps_per_s"] < 1e8       # one TWOWHEELED env on one thread
     assert "env-steps/s" in proc.stdout

@@ -21,6 +21,21 @@ TWOWHEELED_FIGURES = ["fig4_learning_rates", "fig5_controller_matrix", "fig6_lea
                       "wheel_size_sweep", "so2_sensitivity"]
 
 
+def _counted(claim, of):
+    """A claim's count over `of` seeds, its seed list and its verdict agree (more than half: reproduces)."""
+    assert claim["of"] == of and isinstance(claim["holds"], int)
+    if "envs" in claim:
+        assert claim["envs"] == sorted(set(claim["envs"])) and len(claim["envs"]) == claim["holds"]
+        assert all(0 <= e < of for e in claim["envs"])
+    if "fraction" in claim:            # the TWOWHEELED figures' wording (figures/_twowheeled.py)
+        from taichi_so.figures import _twowheeled as tw
+
+        assert claim["fraction"] == round(claim["holds"] / of, 3)
+        assert claim["verdict"] in (tw.verdict(claim), tw.alive_verdict(claim))
+    else:
+        assert claim["verdict"] == ("reproduces" if claim["holds"] > of / 2 else "does not reproduce")
+
+
 def _check_twowheeled(name, res, tmp_path, controller="ulr", protocol="paper"):
     """The PNG and JSON are written under the controller's and protocol's name and say both;
     every claim is counted over all seeds of its condition; every condition reports liveness."""
@@ -44,11 +59,12 @@ def _check_twowheeled(name, res, tmp_path, controller="ulr", protocol="paper"):
         assert "eps" not in saved["setting"] and rate == "urate"
     claims = res.get("claims", {})
     for claim in claims.values():
-        assert claim["of"] >= 2 and 0 <= claim["holds"] <= claim["of"] and claim["verdict"]
+        _counted(claim, claim["of"])
+        assert claim["of"] >= 2
     assert any(k.startswith(tw.ALIVE_CLAIM) for k in claims)
     conditions = res.get("conditions") or res.get("by_condition")
     for c in conditions.values():
-        assert 0 <= c["alive"]["holds"] <= c["alive"]["of"] == c["seeds"]
+        _counted(c["alive"], c["seeds"])
         assert {"C_motion", "h_motion", "C_drift", "so2_index", "rotation_angle"} <= set(c["median"])
         if c["labels"]:     # a body (the ideal plant of so2_sensitivity has none)
             assert {"sensor_std", "h_periodicity"} <= set(c["median"])
@@ -62,6 +78,15 @@ def test_twowheeled_figure_smoke(name, tmp_path):
 
     res = figures.load(name).main(["--smoke", "--out", str(tmp_path)])
     _check_twowheeled(name, res, tmp_path)
+    if name == "wheel_size_sweep":      # every reading x smoked wheel size measured, numbers finite
+        import math
+        assert set(res["by_condition"]) == {f"{r} {s}" for r in res["readings"] for s in res["wheel_sizes"]}
+        assert all(math.isfinite(c["median"]["C_motion"]) and c["median"]["sensor_std"] >= 0
+                   for c in res["by_condition"].values())
+    if name == "so2_sensitivity":       # the setting, a physics step and the ideal plant were all run
+        import math
+        assert any("dt=" in k for k in res["conditions"]) and len(res["conditions"]) >= 4
+        assert all(math.isfinite(c["median"]["so2_index"]) for c in res["conditions"].values())
     if name == "fig6_learning_on_off":
         assert [p["state"] for p in res["phases"]] == ["on", "off", "on", "off", "on"]
         for p in res["phases"]:
@@ -179,7 +204,7 @@ def test_fig1_braitenberg_man_smoke(tmp_path):
     assert (tmp_path / "fig1_braitenberg_man.png").exists() and (tmp_path / "fig1_braitenberg_man.json").exists()
     assert set(res["claims"]) == {"rmp", "positive", "decay", "resume", "c_crit"}
     for k in ("rmp", "positive", "decay", "resume"):
-        assert 0 <= res["claims"][k]["holds"] <= res["claims"][k]["of"] == res["seeds"] == 2
+        _counted(res["claims"][k], 2)
     run, rest = res["by_c"]["-1.2"]["hang"], res["by_c"]["0.6"]["hang"]
     assert run["amplitude"] > _modes.RUNNING["amplitude"] and 0.5 < run["period"] < 2.0
     assert rest["rest"] == 2 and rest["amplitude"] < _modes.REST
@@ -231,7 +256,7 @@ def test_humanoid_learning_figure_smoke(name, tmp_path):
         assert math.isfinite(c["median_acf"]) and 0 <= c["median_mirror_defect"] < 2.0
         for claim in HUMANOID_LEARNING[name]:
             got = res["claims"][f"ulr {key}: {claim}"]
-            assert 0 <= got["holds"] <= got["of"] == 2 and got["verdict"]
+            _counted(got, 2)
     if name == "fig10_yaw_sensor":
         assert all(t >= 0 for t in res["per_env"]["ulr"]["turns"])
 
@@ -253,7 +278,7 @@ def test_hexapod_figure_smoke(name, tmp_path):
         assert c["of"] == 2 and c["median_airborne"] < 0.05 and 0 < c["median_height_std"] < 0.2
         for claim in HEXAPOD[name]:
             got = res["claims"][f"ulr {key}: {claim}"]
-            assert 0 <= got["holds"] <= got["of"] == 2 and got["verdict"]
+            _counted(got, 2)
         if name == "fig13_hexapod_controller":
             assert 0 <= c["median_hip_spread"] < 1.5 and 0.5 < c["median_hip_null"] < 1.5
     if name == "fig13_hexapod_controller":
@@ -285,7 +310,7 @@ def test_sect7_3_start_in_mode_smoke(tmp_path):
         assert d["median_amplitude_standing"] < d["median_amplitude_end"]
         for claim in s73.CLAIMS:
             got = res["claims"][f"ulr {key}: {claim}"]
-            assert 0 <= got["holds"] <= got["of"] == 2
+            _counted(got, 2)
 
 
 def test_fig14_reward_forward_smoke(tmp_path):
@@ -303,7 +328,7 @@ def test_fig14_reward_forward_smoke(tmp_path):
     assert max(abs(g) for g in env["forward_gain"]) < 0.01 and all(0.5 < r < 2 for r in env["height_ratio"])
     for c in f14.CLAIMS:
         got = res["claims"][f"ulr: {c}"]
-        assert got["of"] == 2 and got["verdict"]
+        _counted(got, 2)
 
 
 def test_heading_distance_follows_the_trunk_heading():

@@ -1,4 +1,4 @@
-"""HEXAPOD (bodies/hexapod.py; robots_spec.md section 6, paper section 8): structure, mass and
+"""HEXAPOD (bodies/hexapod.py; paper section 8): structure, mass and
 geometry against the spec, exact mirror symmetry, rest after the drop, servo laws (torques
 from an independent inverse dynamics) and stability under random commands.
 
@@ -58,7 +58,7 @@ def test_structure_mass_geometry_and_mirror_map():
     assert sim.sensor_names[:2] == ["updown_fl", "updown_fr"] and sim.sensor_names[12] == "knee_fl"
     assert sim.motor_names[6] == "coxa_fl" and sim.motor_names[17] == "tibia_hr"
     assert m.reward_kind == B.SENSOR_BODY_LINVEL
-    # positions of robots_spec.md section 6.2 (pose = identity, trunk centre at legLength = 0.6)
+    # positions of LPZRobots' start pose (pose = identity, trunk centre at legLength = 0.6)
     R, p = _poses_at_zero(m)
     p = p - [0.0, 0.0, p[0, 2] - 0.6]
     seg = m.segment_names.index

@@ -1,4 +1,4 @@
-"""HUMANOID (robots_spec.md section 4): structure, exact mirror symmetry, rest on the bungee,
+"""HUMANOID (bodies/humanoid.py): structure, exact mirror symmetry, rest on the bungee,
 servo response, stability under random commands, and the Braitenberg man (paper Sect. 3.2).
 
 Runs use the body's RUN_DEFAULTS, dt = 0.02 (LPZRobots: step 0.01 x controlinterval 2) and 10
@@ -266,7 +266,6 @@ def test_braitenberg_man_without_sensor_averaging():
     assert x[:, 1].std(0).max() < 0.05                              # c = +0.3: a fixed point (+ the bungee's bob)
 
 
-@pytest.mark.skipif("s4avg" not in Linear.PARAMS, reason="the fixed controller has no sensor averaging (s4avg) yet")
 def test_braitenberg_man_runs_with_sensor_averaging():
     """Paper Fig. 1 (s4avg 15, powerfactor .6, cInit -1.2): a sustained periodic whole-body mode
     with legs, knees and arms in anti-phase left/right and each arm in anti-phase with the leg of

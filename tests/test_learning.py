@@ -252,7 +252,7 @@ def test_new_rules_agree_with_reference(rule, n, m):
 
 def test_pimax_without_its_features_is_the_ulr_with_propagated_errors():
     """Σ whitening, metric, clips, damping off, S learned, g′ = 1 − tanh² and learn-then-act:
-    PiMax is the ULR with delta_x = 3 (controller_spec §10.7)."""
+    PiMax is the ULR with delta_x = 3 (docs/learning.md, PiMax)."""
     x, r = _stream(T_REF, 2, seed=31)
     common = {"eps": 0.01, "beta": 1.5, "eps_A": 0.1, "c_init": 1.1, "h_init": 0.05, "s_init": 0.05,
               "warmup": 2, "delta_x": 3, "clip_dx": 0.0, "clip_C": 0.0, "clip_h": 0.0, "clip_model": 0.0,

@@ -22,12 +22,12 @@ def test_pendulum_small_amplitude_period():
 
 def test_resting_sphere_sinks_mg_over_k():
     # sphere plastic(40) on ground plastic(40): k = 100*40*40/80 = 2000 N/m; ODE surface layer 1 mm
-    for mass in (1.0,):
-        sim = ts.Simulation("sphere", controller="constant", params={"mass": mass})
-        out = sim.run(seconds=6, record=("base",))
-        sink = 0.1 - out["base_pos"][-1, 0, 2]
-        assert sink == pytest.approx(mass * G / 2000.0 + 0.001, rel=1e-6)
-        assert np.abs(out["base_vel"][-1, 0]).max() < 1e-6
+    mass = np.array([1.0, 2.5])
+    sim = ts.Simulation("sphere", envs=2, controller="constant", params={"mass": mass})
+    out = sim.run(seconds=6, record=("base",))
+    sink = 0.1 - out["base_pos"][-1, :, 2]
+    assert sink == pytest.approx(mass * G / 2000.0 + 0.001, rel=1e-6)
+    assert np.abs(out["base_vel"][-1]).max() < 1e-6
 
 
 def _energy_drift(substeps):
