@@ -28,7 +28,6 @@ import time
 
 import numpy as np
 
-import taichi_so as ts
 from taichi_so.figures import _humanoid as hu
 from taichi_so.figures import _modes
 from taichi_so.figures import _twowheeled as tw

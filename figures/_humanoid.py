@@ -26,15 +26,13 @@ Measures per env (thresholds fixed here before any run was judged):
 """
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import time
 
 import numpy as np
 
 import taichi_so as ts
-from taichi_so.figures import _modes
+from taichi_so.figures import _cli, _modes
 from taichi_so.figures import _twowheeled as tw
 
 RULES = {"ulr": "eps", "homeokinesis": "eps", "pimax": "eps", "dep": "urate"}   # rule -> rate parameter
@@ -48,23 +46,20 @@ THRESHOLDS = dict(onset=ONSET, periodic=PERIODIC, active_fraction=ACTIVE_FRACTIO
                   mirror=MIRROR, roll_s=ROLL_S, window_s=WINDOW_S)
 
 
-def add_args(ap, out_default):
-    ap.add_argument("--smoke", action="store_true", help="short runs, 2 seeds, one rule (ulr), for the tests")
-    ap.add_argument("--seeds", type=int, default=None, help=f"seeds per condition (default {SEEDS})")
-    ap.add_argument("--seconds", type=float, default=None, help=f"simulated seconds (default {SECONDS:g})")
-    ap.add_argument("--seed", type=int, default=1, help="base seed of the noise")
+def parser(doc, seconds=SECONDS):
+    """The HUMANOID/HEXAPOD learning figures' command line: --smoke, --out, --seeds, --seconds,
+    --seed, --controller (a rule or all), --protocol."""
+    ap = _cli.parser(doc, smoke="short runs, 2 seeds, one rule (ulr), for the tests")
+    _cli.add_sizes(ap, SEEDS, seconds)
     ap.add_argument("--controller", choices=tuple(RULES) + ("all",), default=None,
                     help="one learning rule, or all (default; --smoke: ulr)")
     ap.add_argument("--protocol", choices=tw.PROTOCOLS, default="paper")
-    ap.add_argument("--out", default=out_default)
+    return ap
 
 
-def sizes(args):
-    seeds = args.seeds if args.seeds is not None else SMOKE["seeds"] if args.smoke else SEEDS
-    seconds = args.seconds if args.seconds is not None else SMOKE["seconds"] if args.smoke else SECONDS
-    if seeds < 1 or not seconds > WINDOW_S + ROLL_S:
-        raise SystemExit(f"taichi-so figure: --seeds must be >= 1 and --seconds > {WINDOW_S + ROLL_S:g}, "
-                         f"got {seeds} and {seconds:g}")
+def sizes(args, full=(SEEDS, SECONDS), smoke=(SMOKE["seeds"], SMOKE["seconds"]), min_seconds=WINDOW_S + ROLL_S):
+    """(seeds, seconds, rules) from the command line."""
+    seeds, seconds = _cli.sizes(args, full, smoke, min_seconds)
     rules = [args.controller or ("ulr" if args.smoke else "all")]
     rules = [r for r in RULES if r in ts.controller_names()] if rules == ["all"] else rules
     return seeds, seconds, rules
@@ -203,9 +198,7 @@ def figure(name, doc, body, claims, judge, argv=None, sensors=None, extra=None, 
     -> {claim: bool per env of the condition rows s} for every key of `claims` ({key: text}).
     runner and measure replace run_rule and pattern_measures (same arguments: the HEXAPOD's).
     Writes NAME[_noisy][_RULE].json and .png (a single rule names its file) into --out."""
-    ap = argparse.ArgumentParser(description=doc.split("\n\n")[0])
-    add_args(ap, os.path.join("figures", "out"))
-    args = ap.parse_args(argv)
+    args = parser(doc).parse_args(argv)
     seeds, seconds, rules = sizes(args)
     by_rule, found, envs, traces, diverged = {}, {}, {}, {}, {}
     for rule in rules:
@@ -223,23 +216,14 @@ def figure(name, doc, body, claims, judge, argv=None, sensors=None, extra=None, 
     result = dict(figure=name, body=body, seeds=seeds, seconds=seconds, protocol=args.protocol,
                   noise=tw.protocol_setting(args.protocol), start=START, paper_rate=PAPER_RATE, thresholds=THRESHOLDS,
                   by_rule=by_rule, claims=found, per_env=envs, diverged=diverged, taichi_so=ts.__version__)
-    stem = name + ("" if args.protocol == "paper" else "_noisy") + ("" if len(rules) > 1 else f"_{rules[0]}")
-    result["files"] = {ext: os.path.join(args.out, stem + "." + ext) for ext in ("json", "png")}
-    write(args.out, stem, result, plot(traces, name))
-    for k, c in found.items():
-        print(f"claim {k}: {c['holds']}/{c['of']} {c['verdict']}")
-    return result
+    out_stem = stem(name, args, rules)
+    result["files"] = {ext: os.path.join(args.out, out_stem + "." + ext) for ext in ("json", "png")}
+    return _cli.finish(args.out, out_stem, result, plot(traces, name))
 
 
-def write(out_dir, stem, res, fig):
-    from taichi_so.plots import save_figure
-
-    os.makedirs(out_dir, exist_ok=True)
-    path = os.path.join(out_dir, stem + ".json")
-    with open(path + ".tmp", "w") as fh:
-        json.dump(res, fh, indent=1, default=tw._jsonable)
-    os.replace(path + ".tmp", path)
-    save_figure(fig, os.path.join(out_dir, stem + ".png"))
+def stem(name, args, rules):
+    """NAME[_noisy][_RULE]: a run of a single rule names its file."""
+    return name + ("" if args.protocol == "paper" else "_noisy") + ("" if len(rules) > 1 else f"_{rules[0]}")
 
 
 def plot(traces, name):

@@ -47,13 +47,12 @@ of the liveness test ALIVE (both fixed before any run was judged).
 """
 from __future__ import annotations
 
-import json
-import os
 import time
 
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.figures import _cli
 from taichi_so import metrics
 
 CONTROLLERS = ("ulr", "pimax", "dep")
@@ -167,25 +166,27 @@ SETTING = Config().setting
 READINGS = RULES["ulr"]["readings"]
 
 
+def setup(doc, argv):
+    """The TWOWHEELED figures' prologue: (args, seeds, seconds, cfg) from the command line."""
+    ap = _cli.parser(doc, smoke="a few seconds and 2 seeds, for the tests")
+    add_args(ap)
+    args = ap.parse_args(argv)
+    seeds, seconds = sizes(args)
+    return args, seeds, seconds, config(args)
+
+
 def add_args(ap):
-    ap.add_argument("--smoke", action="store_true", help="a few seconds and 2 seeds, for the tests")
-    ap.add_argument("--seeds", type=int, default=None, help=f"seeds per condition (default {SEEDS})")
-    ap.add_argument("--seconds", type=float, default=None, help=f"simulated seconds (default {SECONDS:g})")
-    ap.add_argument("--seed", type=int, default=1, help="base seed of the noise")
+    """--seeds, --seconds, --seed, --controller, --protocol (the parser has --smoke and --out)."""
+    _cli.add_sizes(ap, SEEDS, SECONDS)
     ap.add_argument("--controller", choices=CONTROLLERS, default="ulr",
                     help="learning rule (default ulr); its readings, rate parameter and setting: _twowheeled.RULES")
     ap.add_argument("--protocol", choices=PROTOCOLS, default="paper",
                     help=f"paper (default): sensor noise {NOISE:g} for the first {NOISE_SECONDS:g} s, then a "
                          f"deterministic run; noisy: noise {NOISE:g} for the whole run")
-    ap.add_argument("--out", default=os.path.join("figures", "out"))
 
 
 def sizes(args):
-    seeds = args.seeds if args.seeds is not None else SMOKE["seeds"] if args.smoke else SEEDS
-    seconds = args.seconds if args.seconds is not None else SMOKE["seconds"] if args.smoke else SECONDS
-    if seeds < 1 or not seconds > 0:
-        raise SystemExit(f"taichi-so figure: --seeds must be >= 1 and --seconds > 0, got {seeds} and {seconds:g}")
-    return seeds, seconds
+    return _cli.sizes(args, (SEEDS, SECONDS), (SMOKE["seeds"], SMOKE["seconds"]))
 
 
 def batch(conditions, seeds, cfg, seed=1, controller=None, body="twowheeled", keys=None):
@@ -490,25 +491,8 @@ def label_bars(ax, conditions, keys=None, title="pattern of the last third (blue
 def write(out_dir, name, res, cfg, fig=None):
     """Write name + cfg.suffix + .json (and .png from fig, titled with the controller and the
     protocol) atomically into out_dir; print the JSON. Returns res as written."""
-    from taichi_so.plots import save_figure
-
-    os.makedirs(out_dir, exist_ok=True)
     res = dict(res, **cfg.describe(), alive_thresholds=ALIVE, thresholds=metrics.THRESHOLDS,
                taichi_so=ts.__version__)
-    path = os.path.join(out_dir, name + cfg.suffix + ".json")
-    with open(path + ".tmp", "w") as fh:
-        json.dump(res, fh, indent=1, default=_jsonable)
-    os.replace(path + ".tmp", path)
     if fig is not None:
         fig.suptitle(f"{name}: {cfg.title}", fontsize=12)
-        save_figure(fig, os.path.join(out_dir, name + cfg.suffix + ".png"))
-    print(json.dumps(res, indent=1, default=_jsonable))
-    return res
-
-
-def _jsonable(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.generic):
-        return o.item()
-    raise TypeError(type(o))
+    return _cli.finish(out_dir, name + cfg.suffix, res, fig, print_json=True)

@@ -13,15 +13,13 @@ Prints the numbers behind each panel and saves them to figures/out/autistic_vehi
     python figures/autistic_vehicle.py            # full run (10^4 envs for panel 1)
     python figures/autistic_vehicle.py --smoke    # seconds, for the tests
 """
-import argparse
-import json
 import os
 
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.figures import _cli
 
-OUT = os.path.join("figures", "out")   # relative to the working directory
 
 
 def root(f, lo, hi, iters=200):
@@ -132,10 +130,7 @@ def plot(fp, sw, neg, path):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--smoke", action="store_true", help="tiny batches, for the tests")
-    ap.add_argument("--out", default=OUT)
-    args = ap.parse_args(argv)
+    args = _cli.parser(__doc__, smoke="tiny batches, for the tests").parse_args(argv)
     envs, steps = (64, 300) if args.smoke else (10_000, 3000)
     sw_steps, seeds = (2000, 2) if args.smoke else (100_000, 8)
     noises = np.array([0.3, 0.6]) if args.smoke else np.array([0.15, 0.2, 0.3, 0.4, 0.6, 0.8, 1.0])
@@ -146,11 +141,7 @@ def main(argv=None):
     plot(fp, sw, neg, os.path.join(args.out, "autistic_vehicle.png"))
     numbers = {"fixed_points": {"envs": envs, "steps": steps, "max_abs_error_vs_root_finding": fp["max_error"]},
                "switching": sw, "negative_c": {k: v for k, v in neg.items() if k != "x"}}
-    with open(os.path.join(args.out, "autistic_vehicle.json.tmp"), "w") as fh:
-        json.dump(numbers, fh, indent=1)
-    os.replace(os.path.join(args.out, "autistic_vehicle.json.tmp"), os.path.join(args.out, "autistic_vehicle.json"))
-    print(json.dumps(numbers, indent=1))
-    return numbers
+    return _cli.finish(args.out, "autistic_vehicle", numbers, print_json=True)
 
 
 if __name__ == "__main__":

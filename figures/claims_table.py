@@ -10,11 +10,11 @@ Nothing is run: it reads DIR/NAME_RULE[_noisy].json and writes DIR/claims_table[
 
     taichi-so figure claims_table [--dir figures/out] [--protocol paper|noisy]
 """
-import argparse
 import json
 import os
 import re
 
+from taichi_so.figures import _cli
 from taichi_so.figures import _twowheeled as tw
 
 FIGURES = ("fig4_learning_rates", "fig5_controller_matrix", "fig6_learning_on_off", "fig7_embodiment",
@@ -98,22 +98,16 @@ def _table(head, rules, rows):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--dir", default=os.path.join("figures", "out"), help="where the figure JSON files are")
+    ap = _cli.parser(__doc__, out=None, smoke="accepted for the figure tests (reads what is there)")
+    ap.add_argument("--dir", default=_cli.OUT, help="where the figure JSON files are")
     ap.add_argument("--protocol", choices=tw.PROTOCOLS, default="paper")
-    ap.add_argument("--out", default=None, help="output folder (default: --dir)")
-    ap.add_argument("--smoke", action="store_true", help="accepted for the figure tests (reads what is there)")
     args = ap.parse_args(argv)
     text = tables(args.dir, args.protocol, smoke_ok=args.smoke)
     if not text:
         raise SystemExit(f"taichi-so figure claims_table: no figure JSON in '{args.dir}' for the {args.protocol} "
                          f"protocol; run the figure scripts first")
     out_dir = args.out or args.dir
-    os.makedirs(out_dir, exist_ok=True)
-    path = os.path.join(out_dir, "claims_table" + ("" if args.protocol == "paper" else "_noisy") + ".md")
-    with open(path + ".tmp", "w") as fh:
-        fh.write(text)
-    os.replace(path + ".tmp", path)
+    _cli.write_text(os.path.join(out_dir, "claims_table" + ("" if args.protocol == "paper" else "_noisy") + ".md"), text)
     print(text)
     return text
 

@@ -8,8 +8,10 @@ is integrated over the run: angle(t) = 10 * integral of the sensor (records ever
 then every control step in the window). Claims, per seed and condition:
   loops      the largest excursion |angle(t) - angle(0)| reaches at least one full turn (2 pi)
   symmetric  a looping seed's mirror defect in the last window is below MIRROR
-The report also gives each seed's number of full turns (that excursion / 2 pi) and the
-measures of figures/_humanoid.py.
+The report also gives each seed's number of full turns (that excursion / 2 pi), the same count
+from the recorded trunk pose as a cross-check (pose_turns: the world's vertical seen in the
+trunk's frame, g = R^T z, turns in the trunk's x-z plane by the angle atan2(g_x, g_z), unwrapped;
+a rotation about the vertical leaves it unchanged), and the measures of figures/_humanoid.py.
 
     taichi-so figure fig10_yaw_sensor [--smoke] [--seeds K] [--seconds S] [--out DIR]
                                       [--controller ulr|homeokinesis|pimax|dep|all]
@@ -39,9 +41,18 @@ def turns(sim, coarse, fine, s):
     return np.abs(angle - angle[0]).max(0) / (2 * np.pi)
 
 
+def pose_turns(coarse, fine, s):
+    """Full turns per env of rows s about the trunk's lateral axis, from the recorded base pose."""
+    q = np.concatenate([coarse["base_quat"][:, s], fine["base_quat"][:, s]])
+    w, x, y, z = (q[..., i] for i in range(4))
+    angle = np.unwrap(np.arctan2(2 * (x * z - w * y), 1 - 2 * (x * x + y * y)), axis=0)
+    return np.abs(angle - angle[0]).max(0) / (2 * np.pi)
+
+
 def judge(m, sim, coarse, fine, s):
     n = turns(sim, coarse, fine, s)
     m.setdefault("turns", np.zeros(sim.envs))[s] = n
+    m.setdefault("pose_turns", np.zeros(sim.envs))[s] = pose_turns(coarse, fine, s)
     loops = n >= 1.0
     return {"loops": loops, "symmetric": loops & m["symmetric"][s]}
 

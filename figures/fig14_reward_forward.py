@@ -30,12 +30,12 @@ Claims, per seed:
 """
 from __future__ import annotations
 
-import argparse
 import os
 
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.figures import _cli
 from taichi_so.figures import _hexapod as hx
 from taichi_so.figures import _humanoid as hu
 from taichi_so.figures import _twowheeled as tw
@@ -105,9 +105,7 @@ def judge(plain, vz, seeds):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    hu.add_args(ap, os.path.join("figures", "out"))
-    args = ap.parse_args(argv)
+    args = hu.parser(__doc__).parse_args(argv)
     seeds, seconds, rules = hu.sizes(args)
     by_rule, found, envs, diverged, traces = {}, {}, {}, {}, {}
     for rule in rules:
@@ -126,12 +124,9 @@ def main(argv=None):
                   noise=tw.protocol_setting(args.protocol), start=hu.START, paper_rate=hu.PAPER_RATE,
                   thresholds=dict(hx.THRESHOLDS, kappa=KAPPA, forward_min=FORWARD_MIN, height_gain=HEIGHT_GAIN),
                   by_rule=by_rule, claims=found, per_env=envs, diverged=diverged, taichi_so=ts.__version__)
-    stem = NAME + ("" if args.protocol == "paper" else "_noisy") + ("" if len(rules) > 1 else f"_{rules[0]}")
+    stem = hu.stem(NAME, args, rules)
     result["files"] = {ext: os.path.join(args.out, stem + "." + ext) for ext in ("json", "png")}
-    hu.write(args.out, stem, result, plot(traces))
-    for k, c in found.items():
-        print(f"claim {k}: {c['holds']}/{c['of']} {c['verdict']}")
-    return result
+    return _cli.finish(args.out, stem, result, plot(traces))
 
 
 def plot(traces):

@@ -30,14 +30,12 @@ The controller is the fixed Braitenberg wiring (no learning rule); --controller 
 """
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import time
 
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.figures import _cli
 from taichi_so.figures import _humanoid as hu
 from taichi_so.figures import _modes
 
@@ -68,20 +66,13 @@ def phase(sim, seconds, window):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--smoke", action="store_true", help="short runs and 2 seeds, for the tests")
-    ap.add_argument("--seeds", type=int, default=None, help=f"seeds per coupling (default {SEEDS})")
-    ap.add_argument("--seconds", type=float, default=None, help=f"hang phase [s] (default {SECONDS:g})")
-    ap.add_argument("--seed", type=int, default=1, help="base seed of the noise")
+    ap = _cli.parser(__doc__, smoke="short runs and 2 seeds, for the tests")
+    _cli.add_sizes(ap, SEEDS, SECONDS, seeds_help="seeds per coupling", seconds_help="hang phase [s]")
     ap.add_argument("--controller", choices=("fixed",), default="fixed",
                     help="the fixed Braitenberg wiring C = c I (the figure has no learning rule)")
-    ap.add_argument("--out", default=os.path.join("figures", "out"))
     args = ap.parse_args(argv)
-    seeds = args.seeds if args.seeds is not None else SMOKE["seeds"] if args.smoke else SEEDS
-    seconds = args.seconds if args.seconds is not None else SMOKE["seconds"] if args.smoke else SECONDS
     phase_s, window = (SMOKE["phase"], SMOKE["window"]) if args.smoke else (PHASE_S, WINDOW_S)
-    if seeds < 1 or not seconds > window:
-        raise SystemExit(f"taichi-so figure: --seeds must be >= 1 and --seconds > {window:g}, got {seeds} and {seconds:g}")
+    seeds, seconds = _cli.sizes(args, (SEEDS, SECONDS), (SMOKE["seeds"], SMOKE["seconds"]), window)
 
     t0 = time.time()
     hang, stand = batch(seeds, args.seed, HANG_K), batch(seeds, args.seed, STAND_K)
@@ -122,11 +113,8 @@ def main(argv=None):
                   per_env={p: {k: (v.tolist() if isinstance(v, np.ndarray) else {a: b.tolist() for a, b in v.items()})
                                for k, v in r.items()} for p, r in phases.items()},
                   taichi_so=ts.__version__)
-    write(args.out, result, plot(traces, phases, rows, hang))
     print(f"# {hang.envs} envs, {seconds + 2 * phase_s:g} s simulated in {wall:.0f} s wall")
-    for k, c in claims.items():
-        print(f"claim {k}: {c['claim']}: " + (c["verdict"] if "verdict" in c else c["text"]))
-    return result
+    return _cli.finish(args.out, NAME, result, plot(traces, phases, rows, hang))
 
 
 def critical(H, rows, seeds):
@@ -142,17 +130,6 @@ def critical(H, rows, seeds):
             return dict(c_run=c, c_next=above, rmp_at=rmp_at, text=f"{c:g} < c_crit{bound}")
         above = c
     return dict(c_run=None, c_next=None, rmp_at=rmp_at, text="the pattern does not reproduce at any swept c < 0")
-
-
-def write(out_dir, res, fig):
-    from taichi_so.plots import save_figure
-
-    os.makedirs(out_dir, exist_ok=True)
-    path = os.path.join(out_dir, NAME + ".json")
-    with open(path + ".tmp", "w") as fh:
-        json.dump(res, fh, indent=1)
-    os.replace(path + ".tmp", path)
-    save_figure(fig, os.path.join(out_dir, NAME + ".png"))
 
 
 def plot(traces, phases, rows, sim):

@@ -12,16 +12,14 @@ Prints the numbers and saves them to figures/out/fig3_elastic_ground.json next t
 
     python figures/fig3_elastic_ground.py [--smoke] [--out DIR]
 """
-import argparse
-import json
 import os
 
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.figures import _cli
 from taichi_so.bodies.twowheeled import TRUNK_CYLINDER, TRUNK_RADIUS
 
-OUT = os.path.join("figures", "out")
 SIZES = (1.0, 1.2)
 G = 9.81
 
@@ -96,19 +94,11 @@ def plot(res, ser, path):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--smoke", action="store_true", help="a few seconds, for the tests")
-    ap.add_argument("--out", default=OUT)
-    args = ap.parse_args(argv)
+    args = _cli.parser(__doc__, smoke="a few seconds, for the tests").parse_args(argv)
     res, ser = measure(45.0 if args.smoke else 60.0)
     os.makedirs(args.out, exist_ok=True)
     plot(res, ser, os.path.join(args.out, "fig3_elastic_ground.png"))
-    path = os.path.join(args.out, "fig3_elastic_ground.json")
-    with open(path + ".tmp", "w") as fh:
-        json.dump(res, fh, indent=1)
-    os.replace(path + ".tmp", path)
-    print(json.dumps(res, indent=1))
-    return res
+    return _cli.finish(args.out, "fig3_elastic_ground", res, print_json=True)
 
 
 if __name__ == "__main__":

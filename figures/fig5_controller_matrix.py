@@ -19,7 +19,6 @@ its wheel sensors at full rate.
     taichi-so figure fig5_controller_matrix [--smoke] [--seeds K] [--seconds S] [--out DIR]
                                             [--controller ulr|pimax|dep] [--protocol paper|noisy]
 """
-import argparse
 
 import numpy as np
 
@@ -38,11 +37,7 @@ def conditions(cfg):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    tw.add_args(ap)
-    args = ap.parse_args(argv)
-    seeds, seconds = tw.sizes(args)
-    cfg = tw.config(args)
+    args, seeds, seconds, cfg = tw.setup(__doc__, argv)
 
     conds = conditions(cfg)
     paper = [k for k, _ in conds[:2]]

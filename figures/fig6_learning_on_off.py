@@ -25,7 +25,6 @@ the off-phase paths, and C over time.
     taichi-so figure fig6_learning_on_off [--smoke] [--seeds K] [--seconds S] [--out DIR]
                                           [--controller ulr|pimax|dep] [--protocol paper|noisy]
 """
-import argparse
 
 import numpy as np
 
@@ -62,13 +61,9 @@ def distance(a, b):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    tw.add_args(ap)
-    args = ap.parse_args(argv)
-    seeds, seconds = tw.sizes(args)
+    args, seeds, seconds, cfg = tw.setup(__doc__, argv)
     scale = seconds / tw.SECONDS
     off_s, on_s = OFF_S * max(scale, 1 / 6), ON_S * max(scale, 1 / 6)
-    cfg = tw.config(args)
 
     conds = conditions(cfg)
     sim = tw.batch([dict(p, key=k) for k, p in conds], seeds, cfg, seed=args.seed)

@@ -18,7 +18,6 @@ The figure shows env 0 of each body and reading (always the first seed) and the 
     taichi-so figure fig7_embodiment [--smoke] [--seeds K] [--seconds S] [--out DIR]
                                      [--controller ulr|pimax|dep] [--protocol paper|noisy]
 """
-import argparse
 
 
 from taichi_so.figures import _twowheeled as tw
@@ -40,11 +39,7 @@ def conditions(cfg):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    tw.add_args(ap)
-    args = ap.parse_args(argv)
-    seeds, seconds = tw.sizes(args)
-    cfg = tw.config(args)
+    args, seeds, seconds, cfg = tw.setup(__doc__, argv)
 
     conds = conditions(cfg)
     sim = tw.batch([dict(p, key=k) for k, _, p in conds], seeds, cfg, seed=args.seed)

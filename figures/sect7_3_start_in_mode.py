@@ -21,13 +21,12 @@ hip_r_a1, mean). Claims, per seed and condition:
 """
 from __future__ import annotations
 
-import argparse
-import os
 import time
 
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.figures import _cli
 from taichi_so.figures import _humanoid as hu
 from taichi_so.figures import _modes
 from taichi_so.figures.fig1_braitenberg_man import DECAY, HANG_K, STAND_K, phase
@@ -52,17 +51,9 @@ def step_length(x, names):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    hu.add_args(ap, os.path.join("figures", "out"))
-    args = ap.parse_args(argv)
-    smoke = args.smoke
-    seeds = args.seeds if args.seeds is not None else SMOKE["seeds"] if smoke else SEEDS
-    seconds = args.seconds if args.seconds is not None else SMOKE["seconds"] if smoke else SECONDS
-    phase_s = SMOKE["phase"] if smoke else PHASE_S
-    if seeds < 1 or not seconds > EARLY_S + 2 * WINDOW_S:
-        raise SystemExit(f"taichi-so figure: --seeds must be >= 1 and --seconds > {EARLY_S + 2 * WINDOW_S:g}")
-    rules = [args.controller or ("ulr" if smoke else "all")]
-    rules = [r for r in hu.RULES if r in ts.controller_names()] if rules == ["all"] else rules
+    args = hu.parser(__doc__, SECONDS).parse_args(argv)
+    seeds, seconds, rules = hu.sizes(args, (SEEDS, SECONDS), (SMOKE["seeds"], SMOKE["seconds"]), EARLY_S + 2 * WINDOW_S)
+    phase_s = SMOKE["phase"] if args.smoke else PHASE_S
     claims, by_rule, diverged = {}, {}, {}
     for rule in rules:
         t0 = time.time()
@@ -100,11 +91,7 @@ def main(argv=None):
                   rmp_thresholds=_modes.RUNNING, by_rule=by_rule, claims=claims, diverged=diverged,
                   taichi_so=ts.__version__)
     stem = NAME + ("" if len(rules) > 1 else f"_{rules[0]}")
-    os.makedirs(args.out, exist_ok=True)
-    hu.write(args.out, stem, result, plot(by_rule))
-    for k, c in claims.items():
-        print(f"claim {k}: {c['holds']}/{c['of']} {c['verdict']}")
-    return result
+    return _cli.finish(args.out, stem, result, plot(by_rule))
 
 
 def plot(by_rule):

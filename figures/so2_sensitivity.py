@@ -28,7 +28,6 @@ from seed to seed, so the JSON gives the signed medians too).
     taichi-so figure so2_sensitivity [--smoke] [--seeds K] [--seconds S] [--out DIR]
                                      [--controller ulr|pimax|dep] [--protocol paper|noisy]
 """
-import argparse
 
 import numpy as np
 
@@ -143,13 +142,9 @@ def ideal_plant(seeds, seconds, seed, conditions, cfg):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    tw.add_args(ap)
-    args = ap.parse_args(argv)
-    seeds, seconds = tw.sizes(args)
+    args, seeds, seconds, cfg = tw.setup(__doc__, argv)
     if args.seeds is None and not args.smoke:
         seeds = 8
-    cfg = tw.config(args)
 
     conds = conditions(cfg)
     if args.smoke:      # the setting and one factor

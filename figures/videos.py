@@ -17,7 +17,6 @@ figure, claim, seed, whether the claim holds in it, and the wall times.
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import os
@@ -26,6 +25,7 @@ import time
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.figures import _cli
 from taichi_so.figures import _humanoid as hu
 from taichi_so.figures import _twowheeled as tw
 
@@ -117,11 +117,9 @@ def run(v, seed_index, out_dir, name, seconds=None, clip=CLIP_S):
 def main(argv=None):
     from taichi_so.plots import animate_log
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--smoke", action="store_true", help=f"S1 only, {SMOKE['seconds']:g} s per phase, for the tests")
+    ap = _cli.parser(__doc__, out=os.path.join(_cli.OUT, "videos"), smoke=f"S1 only, {SMOKE['seconds']:g} s per phase, for the tests")
     ap.add_argument("--only", nargs="+", choices=sorted(VIDEOS), help="these videos (default all)")
     ap.add_argument("--figures", default=os.path.join("figures", "out"), help="where the figure JSONs are")
-    ap.add_argument("--out", default=os.path.join("figures", "out", "videos"))
     args = ap.parse_args(argv)
     names = args.only or (["S1"] if args.smoke else list(VIDEOS))
     os.makedirs(args.out, exist_ok=True)
@@ -139,10 +137,7 @@ def main(argv=None):
                           holds=holds, note=note, log=log, video=gif, simulate_wall_s=sim_wall,
                           render_wall_s=time.time() - t0, diverged=diverged)
         print(f"{key} {v.figure} ({v.claim}): seed {s}, {note}; {gif}", flush=True)
-    path = os.path.join(args.out, "videos.json")
-    with open(path + ".tmp", "w") as fh:
-        json.dump(index, fh, indent=1, default=tw._jsonable)
-    os.replace(path + ".tmp", path)
+    _cli.write_json(os.path.join(args.out, "videos.json"), index)
     return index
 
 

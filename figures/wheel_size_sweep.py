@@ -12,7 +12,6 @@ every env's numbers.
     taichi-so figure wheel_size_sweep [--smoke] [--seeds K] [--seconds S] [--out DIR]
                                       [--controller ulr|pimax|dep] [--protocol paper|noisy]
 """
-import argparse
 
 import numpy as np
 
@@ -25,12 +24,8 @@ C_INIT = 1.2
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    tw.add_args(ap)
-    args = ap.parse_args(argv)
-    seeds, seconds = tw.sizes(args)
+    args, seeds, seconds, cfg = tw.setup(__doc__, argv)
     sizes = SIZES[::4] if args.smoke else SIZES
-    cfg = tw.config(args)
 
     conds = [(r, float(s)) for r in cfg.readings for s in sizes]
     sim = tw.batch([dict(eps=0.001, c_init=C_INIT, wheel_size=s, key=f"{r} {s}", **cfg.readings[r]) for r, s in conds],

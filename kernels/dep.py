@@ -15,7 +15,8 @@ mirrored input gives a bitwise mirrored output.
 """
 import taichi as ti
 
-from .learning import TreeSums, clip, record_C_h_A, reward_weight
+from .learning import clip, record_C_h_A, reward_weight
+from .matvec import TreeSums
 
 HISTORY = 12
 KERNEL_PARAMS = ("urate", "synboost", "indnorm", "reg_exp", "timedist", "eps_h", "chi_norm", "eps_A", "learn_model",
@@ -73,7 +74,7 @@ class DEPKernel(TreeSums):
             for k in range(m):
                 for j in range(n):
                     self.bn[e, j] = self.C_upd[e, i, j] * self.A[e, j, k]
-                self.CA[e, i, k] = self.tree_n(e)
+                self.CA[e, i, k] = self.tree_n(e)                       # (C_upd A)_ik
             for k in range(m):
                 self.bm[e, k] = self.CA[e, i, k] * self.CA[e, i, k]
             self.norm[e, i] = self.tree_m(e)            # ‖(C_upd A)_i‖²
@@ -108,9 +109,7 @@ class DEPKernel(TreeSums):
             for j in range(n):
                 self.chi[e, j] = self.chi[e, j] * s
         for i in range(m):                          # μ = Aᵀχ
-            for j in range(n):
-                self.bn[e, j] = self.A[e, j, i] * self.chi[e, j]
-            self.mu[e, i] = self.tree_n(e)
+            self.mu[e, i] = self.matT_vec_n(e, self.A, i, self.chi)
         w = reward_weight(r, self.rbar[e], self.p_reward_gain[e])
         self.rbar[e] = self.rbar[e] + (r - self.rbar[e]) / self.p_reward_tau[e]
         ur, eh = self.p_urate[e], self.p_eps_h[e]
@@ -135,9 +134,7 @@ class DEPKernel(TreeSums):
             if th > 0:
                 ya = self.Y[e, th - 1, i]
             yb = self.Y[e, th, i]
-            for j in range(n):
-                self.bn[e, j] = self.A[e, j, i] * self.xf[e, j]
-            self.mu[e, i] = (ya - yb) - self.tree_n(e)     # ξ_i (μ is free scratch here)
+            self.mu[e, i] = (ya - yb) - self.matT_vec_n(e, self.A, i, self.xf)     # ξ_i (μ is free scratch here)
         for j in range(n):
             for i in range(m):
                 self.A[e, j, i] = self.A[e, j, i] + clip(eA * (self.xf[e, j] * self.mu[e, i]), cm)
@@ -150,10 +147,7 @@ class DEPKernel(TreeSums):
         learn = self.p_learning[e] != 0.0 and ti.cast(k, ti.f64) >= self.p_warmup[e]
         if learn:
             self.learn_controller(e, io.reward[e])
-        for i in range(m):
-            for j in range(n):
-                self.bn[e, j] = self.C[e, i, j] * self.xn[e, j]
-            io.y[e, i] = ti.tanh(self.tree_n(e) + self.h[e, i])
+        self.output(e, io)
         if learn and self.p_eps_A[e] != 0.0 and self.p_learn_model[e] != 0.0:
             self.learn_model(e, io)
         for ii in range(HISTORY - 1):                    # shift: X[i] <- X[i-1], X[0] <- x̄_k

@@ -9,7 +9,7 @@ in the same way without changes to the engine.
 """
 import taichi as ti
 
-from . import spatial as sp
+from .matvec import TreeSums
 
 
 @ti.data_oriented
@@ -55,7 +55,7 @@ class SineKernel:
 
 
 @ti.data_oriented
-class LinearKernel:
+class LinearKernel(TreeSums):
     """y = tanh(C x̄ + h) with fixed C (m x n) and h on the averaged sensors
     x̄ <- x̄ + (x - x̄) / s4avg (x̄ = x for s4avg <= 1); sums over sensors use the pairwise tree."""
 
@@ -66,21 +66,16 @@ class LinearKernel:
         self.C = f.per_env(ti.f64, max(self.nm, 1), max(self.ns, 1))
         self.h = f.per_env(ti.f64, max(self.nm, 1))
         self.xbar = f.per_env(ti.f64, max(self.ns, 1))
-        self.s4avg = f.per_env(ti.f64)
-        self.buf = f.per_env(ti.f64, max(self.ns, 1))
+        self.p_s4avg = f.per_env(ti.f64)
+        self.xn = f.per_env(ti.f64, max(self.ns, 1))     # scratch: x̄ of this step
+        self.bn = f.per_env(ti.f64, max(self.ns, 1))     # scratch: tree-sum row over sensors
 
     @ti.func
     def act(self, e, step, t, io: ti.template()):
+        self.smooth(e, io)
+        self.output(e, io)
         for j in range(self.ns):
-            xb = io.x[e, j]
-            if self.s4avg[e] > 1.0:
-                xb = self.xbar[e, j] + (io.x[e, j] - self.xbar[e, j]) / self.s4avg[e]
-            self.xbar[e, j] = xb
-        for i in range(self.nm):
-            for j in range(self.ns):
-                self.buf[e, j] = self.C[e, i, j] * self.xbar[e, j]
-            sp.tree_sum(self.buf, e, 0, self.ns)
-            io.y[e, i] = ti.tanh(self.buf[e, 0] + self.h[e, i])
+            self.xbar[e, j] = self.xn[e, j]
 
     @ti.func
     def record(self, e, rec: ti.template(), slot, offset):

@@ -31,7 +31,7 @@ is formed by transforming the columns, then the rows, of Σ (each step exact und
 import taichi as ti
 
 from ..enums import PAIR_A, PAIR_B, PAIR_SINGLE
-from . import spatial as sp
+from .matvec import TreeSums
 
 RULES = ("ulr", "homeokinesis", "pimax")
 
@@ -146,31 +146,6 @@ def reward_weight(r, rbar, kappa):
     return w
 
 
-class TreeSums:
-    """What the learning kernels share: sums over the sensor (bn) and motor (bm) channels of an
-    env's scratch row through the pairwise tree (spatial.tree_sum), and the sensor smoothing."""
-
-    @ti.func
-    def tree_n(self, e):
-        sp.tree_sum(self.bn, e, 0, self.ns)
-        return self.bn[e, 0]
-
-    @ti.func
-    def tree_m(self, e):
-        sp.tree_sum(self.bm, e, 0, self.nm)
-        return self.bm[e, 0]
-
-    @ti.func
-    def smooth(self, e, io: ti.template()):
-        """xn = x̄_k: x̄_{k−1} + (x_k − x̄_{k−1}) / s4avg, or x_k for s4avg ≤ 1."""
-        s4 = self.p_s4avg[e]
-        for j in range(self.ns):
-            x = io.x[e, j]
-            if s4 > 1.0:
-                x = self.xbar[e, j] + (io.x[e, j] - self.xbar[e, j]) / s4
-            self.xn[e, j] = x
-
-
 @ti.data_oriented
 class LearningKernel(TreeSums):
     def __init__(self, ns, nm, rule):
@@ -271,18 +246,12 @@ class LearningKernel(TreeSums):
         step forward through the model of the loop, plus the new model error (PiMax, τ = 2)."""
         n, m = ti.static(self.ns, self.nm)
         for i in range(m):
-            for j in range(n):
-                self.bn[e, j] = self.C[e, i, j] * self.dx[e, j]
-            self.cdx[e, i] = self.tree_n(e)                          # C δx, reused as δz
+            self.cdx[e, i] = self.mat_vec_n(e, self.C, i, self.dx)   # C δx, reused as δz
             self.dz[e, i] = self.gp[e, i] * self.cdx[e, i]          # G′ C δx (scratch)
         cd = self.p_clip_dx[e]
         for j in range(n):
-            for i in range(m):
-                self.bm[e, i] = self.A[e, j, i] * self.dz[e, i]
-            ag = self.tree_m(e)
-            for k in range(n):
-                self.bn[e, k] = self.S[e, j, k] * self.dx[e, k]
-            self.dxp[e, j] = clip((ag + self.tree_n(e)) + self.xi[e, j], cd)
+            ag = self.mat_vec_m(e, self.A, j, self.dz)
+            self.dxp[e, j] = clip((ag + self.mat_vec_n(e, self.S, j, self.dx)) + self.xi[e, j], cd)
 
     @ti.func
     def perturbations(self, e):
@@ -310,15 +279,11 @@ class LearningKernel(TreeSums):
         eps, beta = self.p_eps[e], self.p_beta[e]
         propagated = self.p_delta_x[e] >= 2.0        # propagate() has left C δx in cdx
         for i in range(m):
-            for j in range(n):
-                self.bn[e, j] = self.A[e, j, i] * dplus[e, j]
-            self.dy[e, i] = self.gp[e, i] * self.tree_n(e)          # δy = g′ ⊙ Aᵀδx₊
+            self.dy[e, i] = self.gp[e, i] * self.matT_vec_n(e, self.A, i, dplus)   # δy = g′ ⊙ Aᵀδx₊
             if propagated:
                 self.dz[e, i] = self.cdx[e, i]                      # δz = C δx, from propagate
             else:
-                for j in range(n):
-                    self.bn[e, j] = self.C[e, i, j] * self.dx[e, j]
-                self.dz[e, i] = self.tree_n(e)                      # δz = C δx
+                self.dz[e, i] = self.mat_vec_n(e, self.C, i, self.dx)   # δz = C δx
             self.gam[e, i] = 2.0 * beta * self.dy[e, i] * self.dz[e, i]
             gy = self.gam[e, i] * self.y1[e, i]
             em = eps
@@ -330,6 +295,8 @@ class LearningKernel(TreeSums):
 
     @ti.func
     def ulr(self, e):
+        """The paper's unified learning rule, Eqs. 8–11 (docs/learning.md "One call k"): the
+        perturbations δx, δx₊ (by delta_x), then ΔC = ε (δy δxᵀ − (γ⊙y) xᵀ), Δh = −ε γ⊙y."""
         self.perturbations(e)
         self.two_term_increments(e, self.dxp, 0.0)
 
@@ -373,6 +340,9 @@ class LearningKernel(TreeSums):
 
     @ti.func
     def homeokinesis(self, e):
+        """Homeokinesis, the gradient of the time-loop error E = ζᵀ (CCᵀ)⁻¹ ζ (the paper's
+        Eq. 12): η = (AᵀA + λI)⁻¹ Aᵀ ξ, ζ = η / g′, μ = (CCᵀ + λI)⁻¹ ζ, v = Cᵀ μ, and the
+        updates of Eq. 13, ΔC = ε (μ vᵀ − (γ⊙y) xᵀ), Δh = −ε γ⊙y with γ = 2 μ⊙ζ."""
         n, m = ti.static(self.ns, self.nm)
         lam = self.p_reg[e]
         # η = (AᵀA + λI)⁻¹ Aᵀξ, in the pair basis: TA = A Tᵀ (columns transformed)
@@ -385,9 +355,7 @@ class LearningKernel(TreeSums):
                 for j in range(n):
                     self.bn[e, j] = self.TA[e, j, i] * self.TA[e, j, k]
                 self.K[e, i, k] = self.tree_n(e)
-            for j in range(n):
-                self.bn[e, j] = self.TA[e, j, i] * self.xi[e, j]
-            self.rhs[e, i] = self.tree_n(e)
+            self.rhs[e, i] = self.matT_vec_n(e, self.TA, i, self.xi)
         self.add_reg(e, lam)
         self.solve_pair_basis(e, self.eta)
         # ζ = η / g′, optionally clipped
@@ -409,9 +377,7 @@ class LearningKernel(TreeSums):
         self.solve_pair_basis(e, self.mu)
         # v = Cᵀμ, γ = 2 μ⊙ζ, ΔC = ε (μ vᵀ − (γ⊙y1) x1ᵀ)
         for j in range(n):
-            for i in range(m):
-                self.bm[e, i] = self.C[e, i, j] * self.mu[e, i]
-            self.v[e, j] = self.tree_m(e)
+            self.v[e, j] = self.matT_vec_m(e, self.C, j, self.mu)
         eps = self.p_eps[e]
         for i in range(m):
             self.gam[e, i] = 2.0 * self.mu[e, i] * self.zeta[e, i]
@@ -422,23 +388,18 @@ class LearningKernel(TreeSums):
 
     @ti.func
     def model_error_and_gain(self, e):
-        """ξ = x2 − (A y1 + S x1 + b); z = C x1 + h, a = tanh z, g′ = 1 − a² (PiMax: gp_offset − a²)."""
+        """ξ = x2 − φ(x1, y1) with the model φ = A y + S x + b (the paper's Eq. 6); z = C x1 + h,
+        a = tanh z, g′ = 1 − a² (PiMax: gp_offset − a²)."""
         n, m = ti.static(self.ns, self.nm)
         for j in range(n):
-            for i in range(m):
-                self.bm[e, i] = self.A[e, j, i] * self.y1[e, i]
-            ay = self.tree_m(e)
-            for k in range(n):
-                self.bn[e, k] = self.S[e, j, k] * self.xbar1[e, k]
-            sx = self.tree_n(e)
+            ay = self.mat_vec_m(e, self.A, j, self.y1)
+            sx = self.mat_vec_n(e, self.S, j, self.xbar1)
             self.xi[e, j] = self.xn[e, j] - ((ay + sx) + self.b[e, j])
         off = 1.0
         if ti.static(self.pimax):
             off = self.p_gp_offset[e]
         for i in range(m):
-            for j in range(n):
-                self.bn[e, j] = self.C[e, i, j] * self.xbar1[e, j]
-            t = ti.tanh(self.tree_n(e) + self.h[e, i])
+            t = ti.tanh(self.mat_vec_n(e, self.C, i, self.xbar1) + self.h[e, i])
             self.gp[e, i] = off - t * t
             if ti.static(self.pimax):
                 self.a[e, i] = t
@@ -519,15 +480,6 @@ class LearningKernel(TreeSums):
                 self.b[e, j] = self.b[e, j] + clip(eA * xij - dA * self.b[e, j], cm)
 
     # -- the controller hook -----------------------------------------------------------------
-    @ti.func
-    def output(self, e, io: ti.template()):
-        """io.y = tanh(C x̄_k + h)."""
-        n, m = ti.static(self.ns, self.nm)
-        for i in range(m):
-            for j in range(n):
-                self.bn[e, j] = self.C[e, i, j] * self.xn[e, j]
-            io.y[e, i] = ti.tanh(self.tree_n(e) + self.h[e, i])
-
     @ti.func
     def act(self, e, step, t, io: ti.template()):
         n, m = ti.static(self.ns, self.nm)

@@ -147,7 +147,7 @@ class Linear(Controller):
         self.set_params(k, p)
 
     def set_params(self, k, p):
-        put(k.s4avg, np.asarray(p["s4avg"], dtype=np.float64))
+        put(k.p_s4avg, np.asarray(p["s4avg"], dtype=np.float64))
 
     def state(self, k):
         return {"C": k.C, "h": k.h, "xbar": k.xbar}

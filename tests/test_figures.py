@@ -257,8 +257,32 @@ def test_humanoid_learning_figure_smoke(name, tmp_path):
         for claim in HUMANOID_LEARNING[name]:
             got = res["claims"][f"ulr {key}: {claim}"]
             _counted(got, 2)
-    if name == "fig10_yaw_sensor":
-        assert all(t >= 0 for t in res["per_env"]["ulr"]["turns"])
+    if name == "fig10_yaw_sensor":      # hung and not looping: both turn counts small, and they agree
+        env = res["per_env"]["ulr"]
+        assert all(0 <= t < 0.25 for t in env["turns"]) and all(0 <= t < 0.25 for t in env["pose_turns"])
+        assert max(abs(a - b) for a, b in zip(env["turns"], env["pose_turns"])) < 0.05
+
+
+def test_pose_turns_count_rotations_about_the_lateral_axis_only():
+    """Two full turns about the trunk's y axis count 2, also under a yaw; a pure yaw counts 0."""
+    import numpy as np
+
+    from taichi_so.figures import fig10_yaw_sensor as f10
+
+    t = np.linspace(0.0, 4 * np.pi, 401)
+    pitch = np.stack([np.cos(t / 2), 0 * t, np.sin(t / 2), 0 * t], -1)          # about body y by t
+    yaw = np.stack([np.cos(t / 4), 0 * t, 0 * t, np.sin(t / 4)], -1)            # about world z by t / 2
+
+    def mul(a, b):       # Hamilton product of (w, x, y, z) quaternions
+        w1, x1, y1, z1 = np.moveaxis(a, -1, 0)
+        w2, x2, y2, z2 = np.moveaxis(b, -1, 0)
+        return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                         w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], -1)
+
+    q = np.stack([pitch, mul(yaw, pitch), yaw], axis=1)                          # (time, env, 4)
+    half = len(t) // 2
+    n = f10.pose_turns({"base_quat": q[:half]}, {"base_quat": q[half:]}, slice(0, 3))
+    assert n == pytest.approx([2.0, 2.0, 0.0], abs=1e-9)
 
 
 HEXAPOD = {"fig11_hexapod_sway": ("sways",), "fig12_hexapod_jump": ("jumps", "after sway"),

@@ -1,0 +1,86 @@
+"""The plumbing every figure script shares: its command line and its tail (the JSON of the
+numbers written atomically, the PNG, the printed verdicts).
+
+    ap = _cli.parser(__doc__)                       # --smoke, --out
+    _cli.add_sizes(ap, seeds=16, seconds=600.0)     # --seeds, --seconds, --seed
+    args = ap.parse_args(argv)
+    seeds, seconds = _cli.sizes(args, (16, 600.0), smoke=(2, 60.0))
+    ...
+    _cli.finish(args.out, stem, result, fig)         # writes stem.json, stem.png; prints the claims
+
+A claim is a dict with at least `claim` (its text), and `holds`, `of`, `verdict` when it is
+judged over seeds; `text` instead of a verdict for a measured quantity.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+
+import numpy as np
+
+OUT = os.path.join("figures", "out")
+
+
+def parser(doc, out=OUT, smoke="a few seconds and small batches, for the tests"):
+    """The script's parser, described by the first paragraph of its docstring, with --smoke and --out."""
+    ap = argparse.ArgumentParser(description=(doc or "").strip().split("\n\n")[0])
+    ap.add_argument("--smoke", action="store_true", help=smoke)
+    ap.add_argument("--out", default=out, help=f"output folder (default {out or 'the input folder'})")
+    return ap
+
+
+def add_sizes(ap, seeds, seconds, seeds_help="seeds per condition", seconds_help="simulated seconds"):
+    ap.add_argument("--seeds", type=int, default=None, help=f"{seeds_help} (default {seeds})")
+    ap.add_argument("--seconds", type=float, default=None, help=f"{seconds_help} (default {seconds:g})")
+    ap.add_argument("--seed", type=int, default=1, help="base seed of the noise")
+
+
+def sizes(args, full, smoke, min_seconds=0.0):
+    """(seeds, seconds): the arguments, else smoke's or full's (seeds, seconds); one-line error
+    unless seeds >= 1 and seconds > min_seconds."""
+    seeds = args.seeds if args.seeds is not None else smoke[0] if args.smoke else full[0]
+    seconds = args.seconds if args.seconds is not None else smoke[1] if args.smoke else full[1]
+    if seeds < 1 or not seconds > min_seconds:
+        raise SystemExit(f"taichi-so figure: --seeds must be >= 1 and --seconds > {min_seconds:g}, "
+                         f"got {seeds} and {seconds:g}")
+    return seeds, seconds
+
+
+def jsonable(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def write_text(path, text):
+    """Write text to path atomically (a temporary file beside it, then a rename)."""
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path + ".tmp", "w") as fh:
+        fh.write(text)
+    os.replace(path + ".tmp", path)
+
+
+def write_json(path, result):
+    write_text(path, json.dumps(result, indent=1, default=jsonable))
+
+
+def finish(out_dir, stem, result, fig=None, print_json=False):
+    """The tail of a figure script: out_dir/stem.json (atomic), out_dir/stem.png from fig, then
+    one printed line per claim in result['claims'] (or the whole JSON). Returns result."""
+    from taichi_so.plots import save_figure
+
+    os.makedirs(out_dir, exist_ok=True)
+    write_json(os.path.join(out_dir, stem + ".json"), result)
+    if fig is not None:
+        save_figure(fig, os.path.join(out_dir, stem + ".png"))
+    if print_json:
+        print(json.dumps(result, indent=1, default=jsonable))
+    for k, c in result.get("claims", {}).items():
+        if "holds" in c and "of" in c:
+            print(f"claim {k}: {c['claim']}: {c['holds']}/{c['of']} {c.get('verdict', '')}".rstrip())
+        else:
+            print(f"claim {k}: {c['claim']}: {c.get('verdict', c.get('text', ''))}")
+    return result

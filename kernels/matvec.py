@@ -1,0 +1,69 @@
+"""What every C-matrix controller kernel shares (fixed wiring, the learning rules, DEP): the
+pairwise-tree sums over an env's sensor or motor channels, the matrix-vector products built on
+them, the sensor smoothing and the motor output y = tanh(C x̄ + h).
+
+Every sum over channels goes through spatial.tree_sum on a scratch row (bn over the ns sensor
+channels, bm over the nm motor channels), so it is exact under the body's mirror map (mirror
+partners are adjacent leaves of the tree) and independent of the batch. Names:
+  mat_vec_n(M, i, v)    (M v)_i  = Σ_j M[i, j] v[j], j over the sensors
+  mat_vec_m(M, i, v)    (M v)_i  = Σ_k M[i, k] v[k], k over the motors
+  matT_vec_n(M, k, v)   (Mᵀ v)_k = Σ_j M[j, k] v[j], j over the sensors
+  matT_vec_m(M, j, v)   (Mᵀ v)_j = Σ_i M[i, j] v[i], i over the motors
+A kernel using these has ns, nm, the scratch rows bn (E, ns) and bm (E, nm), and for
+smooth/output the fields p_s4avg (E,), xbar and xn (E, ns), C (E, nm, ns), h (E, nm).
+"""
+import taichi as ti
+
+from . import spatial as sp
+
+
+class TreeSums:
+    @ti.func
+    def tree_n(self, e):
+        sp.tree_sum(self.bn, e, 0, self.ns)
+        return self.bn[e, 0]
+
+    @ti.func
+    def tree_m(self, e):
+        sp.tree_sum(self.bm, e, 0, self.nm)
+        return self.bm[e, 0]
+
+    @ti.func
+    def mat_vec_n(self, e, M: ti.template(), i, v: ti.template()):
+        for j in range(self.ns):
+            self.bn[e, j] = M[e, i, j] * v[e, j]
+        return self.tree_n(e)
+
+    @ti.func
+    def mat_vec_m(self, e, M: ti.template(), i, v: ti.template()):
+        for k in range(self.nm):
+            self.bm[e, k] = M[e, i, k] * v[e, k]
+        return self.tree_m(e)
+
+    @ti.func
+    def matT_vec_n(self, e, M: ti.template(), k, v: ti.template()):
+        for j in range(self.ns):
+            self.bn[e, j] = M[e, j, k] * v[e, j]
+        return self.tree_n(e)
+
+    @ti.func
+    def matT_vec_m(self, e, M: ti.template(), j, v: ti.template()):
+        for i in range(self.nm):
+            self.bm[e, i] = M[e, i, j] * v[e, i]
+        return self.tree_m(e)
+
+    @ti.func
+    def smooth(self, e, io: ti.template()):
+        """xn = x̄_k = x̄_{k−1} + (x_k − x̄_{k−1}) / s4avg, or x_k for s4avg ≤ 1 (the paper's s4avg)."""
+        s4 = self.p_s4avg[e]
+        for j in range(self.ns):
+            x = io.x[e, j]
+            if s4 > 1.0:
+                x = self.xbar[e, j] + (io.x[e, j] - self.xbar[e, j]) / s4
+            self.xn[e, j] = x
+
+    @ti.func
+    def output(self, e, io: ti.template()):
+        """io.y = tanh(C x̄_k + h), x̄_k = xn (the controller K(x) = g(Cx + h), the paper's Eq. 5)."""
+        for i in range(self.nm):
+            io.y[e, i] = ti.tanh(self.mat_vec_n(e, self.C, i, self.xn) + self.h[e, i])
