@@ -1,15 +1,20 @@
 """Field allocation for one batch: Model (constant), State (the trajectory), IO (sensors and
 motor commands), Scratch (recomputed every substep).
 
-Every per-env field is indexed f[e, ...] with the env first. The memory layout is a
+Which arrays there are, their types and shapes: taichi_so/arrays.py (the one declaration
+table). Every per-env field is indexed f[e, ...] with the env first. The memory layout is a
 switch: env-major on CPU (each thread walks its own env's memory), env-fastest on GPU
 (coalesced). All fields of a batch live in one SNode tree
 that `Fields.destroy` frees.
 """
 import taichi as ti
 
+from .. import arrays
 from . import spatial as sp
 from .momentum import totals_t
+
+DTYPES = {"i32": ti.i32, "u32": ti.u32, "f64": ti.f64, "vec3": sp.vec3, "vec4": sp.vec4, "vec6": sp.vec6,
+          "mat3": sp.mat3, "mat6": sp.mat6, "totals": totals_t}
 
 
 @ti.data_oriented
@@ -94,75 +99,14 @@ class Fields(Allocator):
         super().__init__(envs, env_fastest)
         self.nb, self.nc, self.ns, self.nm, self.nr, self.map_n = nb, nc, ns, nm, nr, map_n
         self.model, self.state, self.io, self.scratch = Group(), Group(), Group(), Group()
-        m, s, io, w = self.model, self.state, self.io, self.scratch
         N = lambda n: max(int(n), 1)  # noqa: E731 (a dense of size 0 is not allowed)
-        nb_, nc_, ns_, nm_, nr_ = N(nb), N(nc), N(ns), N(nm), N(nr)
-
-        # -- Model: shared topology
-        for name, n in (("parent", nb_), ("jtype", nb_), ("child_start", nb_), ("child_count", nb_),
-                        ("contact_start", nb_), ("contact_count", nb_), ("act_type", nb_), ("has_limit", nb_),
-                        ("motor_joint", nm_), ("sensor_kind", ns_), ("sensor_seg", ns_), ("rope_seg", nr_)):
-            setattr(m, name, self.shared(ti.i32, n))
-        # -- Model: per env
-        for name in ("mass", "armature", "limit_lo", "limit_hi", "spring_k", "spring_c", "spring_q0",
-                     "act_scale", "act_cap", "act_gain", "act_damp", "act_ki", "act_vmax", "act_center",
-                     "act_halfwidth", "act_lo", "act_hi"):
-            setattr(m, name, self.per_env(ti.f64, nb_))
-        for name in ("joint_axis", "joint_anchor", "com"):
-            setattr(m, name, self.per_env(sp.vec3, nb_))
-        m.joint_rot = self.per_env(sp.mat3, nb_)
-        m.inertia = self.per_env(sp.mat3, nb_)
-        m.contact_pos = self.per_env(sp.vec3, nc_)
-        for name in ("contact_radius", "contact_k", "contact_c", "contact_mu", "contact_slip"):
-            setattr(m, name, self.per_env(ti.f64, nc_))
-        m.sensor_scale = self.per_env(ti.f64, ns_)
-        m.sensor_center = self.per_env(ti.f64, ns_)
-        m.sensor_axis = self.per_env(sp.vec3, ns_)
-        for name in ("rope_point", "rope_anchor", "rope_dims"):
-            setattr(m, name, self.per_env(sp.vec3, nr_))
-        for name in ("rope_k", "rope_c", "rope_rest"):
-            setattr(m, name, self.per_env(ti.f64, nr_))
-        for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "contact_implicit", "momentum_projection",
-                     "total_mass", "limit_k", "limit_c",
-                     "map_gain", "map_noise", "reward_scale", "reward_center"):
-            setattr(m, name, self.per_env(ti.f64))
-        m.noise_steps = self.per_env(ti.i32)
-        m.reward_axis = self.per_env(sp.vec3)
-
-        # -- State: the only data that defines the trajectory
-        s.base_pos = self.per_env(sp.vec3)
-        s.base_quat = self.per_env(sp.vec4)
-        s.base_vel = self.per_env(sp.vec6)
-        s.q = self.per_env(ti.f64, nb_)
-        s.qd = self.per_env(ti.f64, nb_)
-        s.servo_i = self.per_env(ti.f64, nb_)
-        s.noise_m = self.per_env(ti.f64, ns_)
-        s.step = self.per_env(ti.i32)
-        s.seed = self.per_env(ti.u32)
-        s.frozen = self.per_env(ti.i32)
-        s.diverged_step = self.per_env(ti.i32)
-        s.world_x = self.per_env(ti.f64, N(map_n))     # the state of a map world
-
-        # -- IO: controller input and output, joint targets
-        io.x = self.per_env(ti.f64, ns_)
-        io.y = self.per_env(ti.f64, nm_)
-        io.target = self.per_env(ti.f64, nb_)
-        io.rec = self.per_env(ti.f64, N(n_rec_slots), N(n_rec_channels))
-
-        # -- Scratch
-        w.R = self.per_env(sp.mat3, nb_)
-        w.p = self.per_env(sp.vec3, nb_)
-        w.com_w = self.per_env(sp.vec3, nb_)
-        for name in ("S", "v", "c", "pA", "pa", "U", "a", "fext"):
-            setattr(w, name, self.per_env(sp.vec6, nb_))
-        w.IA = self.per_env(sp.mat6, nb_)
-        w.Ia = self.per_env(sp.mat6, nb_)
-        for name in ("D", "u", "tau", "dimp", "qdd", "act_tau", "act_dimp", "act_cap"):
-            setattr(w, name, self.per_env(ti.f64, nb_))
-        w.mom = self.per_env(totals_t, nb_)    # per-body momentum terms (kernels/momentum.py)
-        w.wc = self.per_env(sp.vec6, nc_)
-        w.wcI = self.per_env(sp.mat6, nc_)     # contact impedances h J^T B J (kernels/forces.py)
-        io.reward = self.per_env(ti.f64)
+        sizes = dict(nb=N(nb), nc=N(nc), ns=N(ns), nm=N(nm), nr=N(nr), map=N(map_n), slots=N(n_rec_slots),
+                     channels=N(n_rec_channels))
+        groups = {arrays.MODEL: self.model, arrays.STATE: self.state, arrays.IO: self.io, arrays.SCRATCH: self.scratch}
+        for group, name, dtype, shape, source in arrays.ARRAYS:
+            dims = [sizes[d] for d in shape]
+            alloc = self.shared if source == "topology" else self.per_env
+            setattr(groups[group], name, alloc(DTYPES[dtype], *dims))
         if extra is not None:
             extra(self)  # the controller's own state
         self.finalize()

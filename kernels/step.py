@@ -10,6 +10,7 @@ The only parallel loop is over envs, and nothing in it writes another env's data
 """
 import taichi as ti
 
+from .. import arrays
 from . import spatial as sp
 from .actuators import joint_torques, motor_targets
 from .aba import articulated_body
@@ -28,14 +29,16 @@ def non_finite(x):
 
 @ti.data_oriented
 class Engine:
-    def __init__(self, fields, controller, floating: bool, n_rec_base: int, map_n: int = 0,
-                 reward_kind: int = -1, reward_seg: int = 0):
+    def __init__(self, fields, controller, floating: bool, map_n: int = 0, reward_kind: int = -1,
+                 reward_seg: int = 0):
         self.f = fields
         self.ctrl = controller
         self.floating = bool(floating)
-        self.n_rec_base = n_rec_base   # controller channels start here in a record row
         self.m, self.s, self.io, self.w = fields.model, fields.state, fields.io, fields.scratch
         self.envs, self.nb, self.ns, self.nm, self.nr = fields.envs, fields.nb, fields.ns, fields.nm, fields.nr
+        base, self.n_rec_base = arrays.record_offsets(self.nb, self.ns, self.nm)   # controller channels follow
+        for name, offset, _ in base:                 # record row offsets (compile-time constants): rec_q, ...
+            setattr(self, "rec_" + name, offset)
         self.map_n, self.reward_kind, self.reward_seg = map_n, reward_kind, reward_seg
         self.loop = fields.env_loop
 
@@ -58,24 +61,23 @@ class Engine:
 
     @ti.func
     def write_record(self, e, slot, s: ti.template(), io: ti.template()):
+        """The engine's channels of record row `slot` (taichi_so/arrays.py RECORD_BASE), then the controller's."""
         nb, ns, nm = ti.static(self.nb, self.ns, self.nm)
         p, v = s.base_pos[e], s.base_vel[e]
         om, lin = sp.top(v), sp.bottom(v)
         for i in ti.static(range(3)):
-            io.rec[e, slot, i] = p[i]
-            io.rec[e, slot, 7 + i] = lin[i]
-            io.rec[e, slot, 10 + i] = om[i]
+            io.rec[e, slot, self.rec_base_pos + i] = p[i]
+            io.rec[e, slot, self.rec_base_vel + i] = lin[i]
+            io.rec[e, slot, self.rec_base_angvel + i] = om[i]
         for i in ti.static(range(4)):
-            io.rec[e, slot, 3 + i] = s.base_quat[e][i]
-        k = 13
+            io.rec[e, slot, self.rec_base_quat + i] = s.base_quat[e][i]
         for b in range(1, nb):
-            io.rec[e, slot, k + b - 1] = s.q[e, b]
-            io.rec[e, slot, k + nb - 1 + b - 1] = s.qd[e, b]
-        k = 13 + 2 * (nb - 1)
+            io.rec[e, slot, self.rec_q + b - 1] = s.q[e, b]
+            io.rec[e, slot, self.rec_qd + b - 1] = s.qd[e, b]
         for i in range(ns):
-            io.rec[e, slot, k + i] = io.x[e, i]
+            io.rec[e, slot, self.rec_x + i] = io.x[e, i]
         for i in range(nm):
-            io.rec[e, slot, k + ns + i] = io.y[e, i]
+            io.rec[e, slot, self.rec_y + i] = io.y[e, i]
         self.ctrl.record(e, io.rec, slot, self.n_rec_base)
 
     @ti.func

@@ -25,18 +25,18 @@ import numpy as np
 
 from . import controllers as ctl
 from . import runtime, transfer
+from . import arrays
 from .builder import BodyBuilder
 from .errors import ParamError, SnapshotError
 from .logs import atomic_savez, read_npz
 from .model import MIRROR_DIAG, compile_model
 from .params import RUN_PARAMS, resolve
 
-BASE_CHANNELS = [("base_pos", 3), ("base_quat", 4), ("base_vel", 3), ("base_angvel", 3)]
+BASE_CHANNELS = [(n, k) for n, k in arrays.RECORD_BASE if n.startswith("base_")]
 DEFAULT_RECORD = ("base", "sensors", "motors", "controller")
 GROUPS = ("base", "joints", "sensors", "motors", "controller")
-STATE_FIELDS = ("base_pos", "base_quat", "base_vel", "q", "qd", "servo_i", "noise_m", "step", "seed",
-                "frozen", "diverged_step", "world_x")
-IO_FIELDS = ("x", "y", "target")
+STATE_FIELDS = arrays.STATE_ARRAYS
+IO_FIELDS = arrays.IO_SNAPSHOT
 MAX_STEPS_PER_LAUNCH = 5000
 MAX_RECORD_DOUBLES = 4_000_000
 
@@ -86,6 +86,7 @@ class Simulation:
             specs.append(b.spec)
         ground = {k: self.params["ground_" + k] for k in ("hardness", "elasticity", "roughness", "slip")}
         self.model = m = compile_model(self.body.NAME, specs, source, ground)
+        arrays.check_model(m, source)
         self.controller.bind(m)
         self.dt = float(self.params["dt"][0])
         self.substeps = int(self.params["substeps"][0])
@@ -121,44 +122,32 @@ class Simulation:
 
     def _record_layout(self):
         m = self.model
-        nj = m.nb - 1
-        layout, o = [], 0
-        for name, n in BASE_CHANNELS + [("q", nj), ("qd", nj), ("x", m.ns), ("y", m.nm)]:
-            layout.append((name, o, (n,)))
-            o += n
+        base, o = arrays.record_offsets(m.nb, m.ns, m.nm)
+        layout = [(name, off, (n,)) for name, off, n in base]
         for name, shape in self.controller.record_layout(m.ns, m.nm):
             layout.append((name, o, shape))
             o += int(np.prod(shape))
         return layout
 
     def _upload_model(self):
-        m, f = self.model, self.fields.model
-        for name in ("parent", "jtype", "child_start", "child_count", "contact_start", "contact_count",
-                     "act_type", "has_limit", "motor_joint", "sensor_kind", "sensor_seg", "rope_seg"):
-            transfer.put(getattr(f, name), getattr(m, name))
-        for name, a in m.arrays.items():
-            if hasattr(f, name):
-                transfer.put(getattr(f, name), a)
-        p = self.params
-        for name in ("gravity", "noise", "noise_tau", "contact_layer", "slip_min", "contact_implicit",
-                     "momentum_projection", "limit_k", "limit_c"):
-            transfer.put(getattr(f, name), p[name])
-        transfer.put(f.total_mass, m.total_mass())
+        """Every Model array of taichi_so/arrays.py from its source (topology, model, run, derived)."""
+        m, f, p = self.model, self.fields.model, self.params
         steps = np.minimum(np.ceil(p["noise_seconds"] / self.dt - 1e-9), 2 ** 31 - 1)
-        transfer.put(f.noise_steps, steps.astype(np.int32))
+        derived = {"total_mass": m.total_mass(), "noise_steps": steps.astype(np.int32)}
+        for _, name, _, _, source in arrays.rows(arrays.MODEL):
+            value = {"topology": lambda: getattr(m, name), "model": lambda: m.arrays[name],
+                     "run": lambda: p[name], "derived": lambda: derived[name]}[source]()
+            transfer.put(getattr(f, name), value)
 
     def _reset_state(self, seeds):
-        m, s = self.model, self.fields.state
-        A = m.arrays
-        transfer.put(s.base_pos, A["base_pos0"])
-        transfer.put(s.base_quat, A["base_quat0"])
-        for name in ("base_vel", "qd", "servo_i", "noise_m", "step", "frozen", "diverged_step"):
-            transfer.put(getattr(s, name), np.zeros(transfer.shape_of(getattr(s, name))))
-        transfer.put(s.q, A["q0"])
-        transfer.put(s.world_x, A["map_x0"] if m.map_n else np.zeros(transfer.shape_of(s.world_x)))
-        transfer.put(s.seed, seeds)
-        for name in IO_FIELDS:
-            transfer.put(getattr(self.fields.io, name), np.zeros(transfer.shape_of(getattr(self.fields.io, name))))
+        """State and io arrays of taichi_so/arrays.py with source reset: INITIAL's compiled
+        values, else zero; the seeds."""
+        m, f = self.model, self.fields
+        for group, name, _, _, source in arrays.rows(source="reset"):
+            field = getattr(getattr(f, group), name)
+            init = m.arrays.get(arrays.INITIAL.get(name, ""))
+            transfer.put(field, init if init is not None and init.size else np.zeros(transfer.shape_of(field)))
+        transfer.put(f.state.seed, seeds)
         self.controller.init_state(self._kernel, self.params, self.envs)
 
     def set_params(self, params: dict):
@@ -434,8 +423,7 @@ def _engine_for(m, controller, envs, layout):
         kernel = controller.make_kernel(m.ns, m.nm)
         fields = Fields(envs, m.nb, m.nc, m.ns, m.nm, m.nr, slots, n_channels, env_fastest=env_fastest,
                         extra=kernel.allocate, map_n=m.map_n)
-        ctrl_offset = 13 + 2 * (m.nb - 1) + m.ns + m.nm  # controller channels follow base, joints, x, y
-        engine = Engine(fields, kernel, m.floating, ctrl_offset, map_n=m.map_n, reward_kind=m.reward_kind,
+        engine = Engine(fields, kernel, m.floating, map_n=m.map_n, reward_kind=m.reward_kind,
                         reward_seg=m.reward_seg)
         pool = _POOL[key] = _PooledEngine(fields, engine, kernel, slots)
     return pool

@@ -29,3 +29,27 @@ def test_no_two_modules_share_a_file_name():
             if f.name != "__init__.py":
                 assert f.name not in seen, f"{pkg}/{f.name} and {seen[f.name]}/{f.name}"
                 seen[f.name] = pkg
+
+
+def test_the_declaration_table_catches_a_double_and_a_mismatched_model():
+    """taichi_so/arrays.py: an array declared twice, and a compiled model with an undeclared or a
+    missing array, are errors at start-up."""
+    import numpy as np
+    import pytest
+
+    from taichi_so import arrays, bodies, builder as B
+    from taichi_so.errors import BodyError
+    from taichi_so.model import compile_model
+
+    arrays.check_table()
+    with pytest.raises(RuntimeError, match="'mass' is declared twice"):
+        arrays.check_table(arrays.ARRAYS + (("model", "mass", "f64", ("nb",), "model"),))
+    body = bodies.get("pendulum")
+    b = B.BodyBuilder("pendulum")
+    body.build({k: float(v.default) for k, v in body.PARAMS.items()}, b)
+    ground = {k: np.array([1.0]) for k in ("hardness", "elasticity", "roughness", "slip")}
+    model = compile_model("pendulum", [b.spec], "pendulum", ground)
+    arrays.check_model(model, "pendulum")
+    model.arrays["masss"] = model.arrays.pop("mass")
+    with pytest.raises(BodyError, match=r"undeclared \['masss'\], missing \['mass'\]"):
+        arrays.check_model(model, "pendulum")
