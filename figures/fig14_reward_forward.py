@@ -26,7 +26,7 @@ Claims, per seed:
 
     taichi-so figure fig14_reward_forward [--smoke] [--seeds K] [--seconds S] [--out DIR]
                                           [--controller ulr|homeokinesis|pimax|dep|all]
-                                          [--protocol paper|noisy]
+                                          [--protocol paper|noisy] [--reward-tau T]
 """
 from __future__ import annotations
 
@@ -49,10 +49,11 @@ CLAIMS = {"forward jumping": "reward guidance turns jumping into forward jumping
           "higher jumps": "the trunk's vertical-velocity sensor increases the jumping height"}
 
 
-def conditions(rule):
+def conditions(rule, reward_tau=None):
     rate = {hu.RULES[rule]: hu.PAPER_RATE}
     key = f"{hu.RULES[rule]}={hu.PAPER_RATE:g}"
-    return ([(f"{key} unguided", dict(rate, reward_gain=0.0)), (f"{key} guided", dict(rate, reward_gain=KAPPA))],
+    guided = dict(rate, reward_gain=KAPPA, **({} if reward_tau is None else {"reward_tau": reward_tau}))
+    return ([(f"{key} unguided", dict(rate, reward_gain=0.0)), (f"{key} guided", guided)],
             [(f"{key} vz sensor", dict(rate, reward_gain=0.0))])
 
 
@@ -84,9 +85,9 @@ def measures(sim, coarse, fine, sensors=None):
     return m
 
 
-def run(rule, seeds, seconds, seed, protocol):
+def run(rule, seeds, seconds, seed, protocol, reward_tau=None):
     """Both batches of the rule: [(sim, keys, coarse, fine, measures)]."""
-    plain, vz = conditions(rule)
+    plain, vz = conditions(rule, reward_tau)
     out = []
     for conds, extra in ((plain, {}), (vz, {"extra_sensor": 1})):
         sim, keys, coarse, fine = hx.run_rule(hx.BODY, rule, seeds, seconds, seed, protocol, extra, conds=conds)
@@ -105,11 +106,16 @@ def judge(plain, vz, seeds):
 
 
 def main(argv=None):
-    args = hu.parser(__doc__).parse_args(argv)
+    ap = hu.parser(__doc__)
+    ap.add_argument("--reward-tau", type=float, default=None,
+                    help="reward_tau of the guided runs (default: the rule's, 100 control steps); a large value "
+                         "(1e9) keeps r̄ at 0, so the updates are weighted by the reward itself")
+    args = ap.parse_args(argv)
     seeds, seconds, rules = hu.sizes(args)
     by_rule, found, envs, diverged, traces = {}, {}, {}, {}, {}
     for rule in rules:
-        (sp, kp, cp, fp, mp), (sv, kv, cv, fv, mv) = run(rule, seeds, seconds, args.seed, args.protocol)
+        (sp, kp, cp, fp, mp), (sv, kv, cv, fv, mv) = run(rule, seeds, seconds, args.seed, args.protocol,
+                                                         args.reward_tau)
         ok, per_seed = judge(mp, mv, seeds)
         for c, text in CLAIMS.items():
             found[f"{rule}: {c}"] = hu.claim(ok[c], text)
@@ -123,8 +129,9 @@ def main(argv=None):
     result = dict(figure=NAME, body=hx.BODY, seeds=seeds, seconds=seconds, protocol=args.protocol,
                   noise=tw.protocol_setting(args.protocol), start=hu.START, paper_rate=hu.PAPER_RATE,
                   thresholds=dict(hx.THRESHOLDS, kappa=KAPPA, forward_min=FORWARD_MIN, height_gain=HEIGHT_GAIN),
+                  reward_tau=args.reward_tau,
                   by_rule=by_rule, claims=found, per_env=envs, diverged=diverged, taichi_so=ts.__version__)
-    stem = hu.stem(NAME, args, rules)
+    stem = hu.stem(NAME, args, rules) + ("" if args.reward_tau is None else f"_tau{args.reward_tau:g}")
     result["files"] = {ext: os.path.join(args.out, stem + "." + ext) for ext in ("json", "png")}
     return _cli.finish(args.out, stem, result, plot(traces))
 
