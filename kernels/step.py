@@ -1,25 +1,17 @@
 """The fused kernel: one launch advances every env by n_ctrl control steps of n_sub substeps.
 
-Per control step and env (serial inside the env's thread):
-  substep 0: forward kinematics -> sensors -> controller -> motor targets
-  each substep: forward kinematics (kept from the last substep where the momentum projection
-  already computed it for the current state), external forces, joint torques, ABA, integration
-  then: step counter, divergence check (an env with a non-finite state or motor output is
-  frozen), recording.
+Per control step and env (serial inside the env's thread): the plant's control step (sensors,
+controller and the plant's own dynamics: kernels/rigid_bodies.py, or kernels/map_world.py for
+a map world), then the step counter, the divergence check (an env with a non-finite state or
+motor output is frozen), recording.
 The only parallel loop is over envs, and nothing in it writes another env's data.
 """
 import taichi as ti
 
 from .. import arrays
 from . import spatial as sp
-from .actuators import joint_torques, motor_targets
-from .aba import articulated_body
-from .forces import external_forces
-from .integrate import integrate
-from .kinematics import forward_kinematics, velocities
-from .momentum import about_com, system_totals
-from . import rng
-from .sensors import sense, sense_reward
+from .map_world import MapWorld
+from .rigid_bodies import RigidBodies
 
 
 @ti.func
@@ -39,7 +31,9 @@ class Engine:
         base, self.n_rec_base = arrays.record_offsets(self.nb, self.ns, self.nm)   # controller channels follow
         for name, offset, _ in base:                 # record row offsets (compile-time constants): rec_q, ...
             setattr(self, "rec_" + name, offset)
-        self.map_n, self.reward_kind, self.reward_seg = map_n, reward_kind, reward_seg
+        self.map_n = map_n
+        self.plant = (MapWorld(fields, controller, map_n) if map_n else
+                      RigidBodies(fields, controller, floating, reward_kind, reward_seg))
         self.loop = fields.env_loop
 
     @ti.func
@@ -81,68 +75,13 @@ class Engine:
         self.ctrl.record(e, io.rec, slot, self.n_rec_base)
 
     @ti.func
-    def map_world_step(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), dt):
-        """A map world instead of physics: sense x, act, then x <- gain*y + noise*U(-1, 1)."""
-        sense(m, s, io, w, e, self.ns)
-        self.ctrl.act(e, s.step[e], s.step[e] * dt, io)
-        for i in range(self.map_n):
-            u = rng.uniform(s.seed[e], s.step[e], 1000003 + i)   # a channel apart from the sensor noise
-            s.world_x[e, i] = m.map_gain[e] * io.y[e, i] + m.map_noise[e] * u
-
-    @ti.func
-    def integrate_step(self, e, m: ti.template(), s: ti.template(), w: ti.template(), h):
-        """Semi-implicit Euler, then (floating base, momentum_projection = 1) the momentum
-        projection of kernels/momentum.py: P+ = P + h dP/dt, c+ = c + h P+ / M and L_c+ = L_c + h tau_c
-        exactly, by a uniform velocity, shift and rotation rate of the robot. Returns 1 when
-        Scratch holds the kinematics of the new state (the projection ran forward kinematics),
-        so the next substep need not."""
-        nb = ti.static(self.nb)
-        fresh = 0
-        if ti.static(self.floating):
-            if m.momentum_projection[e] != 0.0:
-                M = m.total_mass[e]
-                P_target, c, L_target, _ = about_com(system_totals(m, w, e, nb, h, False), M)
-                com_target = s.base_pos[e] + c + h * P_target / M
-                integrate(s, w, e, nb, self.floating, h)
-                forward_kinematics(m, s, w, e, nb)
-                P, c, L, I_c = about_com(system_totals(m, w, e, nb, 0.0, True), M)
-                dv = (P_target - P) / M
-                dw = I_c.inverse() @ (L_target - L)
-                v = s.base_vel[e]
-                s.base_vel[e] = sp.join(sp.top(v) + dw, sp.bottom(v) + dv + c.cross(dw))
-                s.base_pos[e] = com_target - c
-                velocities(m, s, w, e, nb)
-                fresh = 1
-            else:
-                integrate(s, w, e, nb, self.floating, h)
-        else:
-            integrate(s, w, e, nb, self.floating, h)
-        return fresh
-
-    @ti.func
     def advance_env(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(),
                     n_ctrl, n_sub, dt, step0, record_every):
-        nb, ns, nm, nr = ti.static(self.nb, self.ns, self.nm, self.nr)
-        h = dt / n_sub
         slot = 0
         fresh = 0          # Scratch holds the current state's kinematics (kept from the last substep)
         for t in range(n_ctrl):
             if s.frozen[e] == 0:
-                if ti.static(self.map_n > 0):
-                    self.map_world_step(e, m, s, io, w, dt)
-                else:
-                    for k in range(n_sub):
-                        if fresh == 0:
-                            forward_kinematics(m, s, w, e, nb)
-                        if k == 0:
-                            sense(m, s, io, w, e, ns)
-                            sense_reward(m, s, io, w, e, self.reward_kind, self.reward_seg)
-                            self.ctrl.act(e, s.step[e], s.step[e] * dt, io)
-                            motor_targets(m, io, e, nm)
-                        external_forces(m, s, w, e, nb, nr, h)
-                        joint_torques(m, s, io, w, e, nb, h)
-                        articulated_body(m, w, e, nb, self.floating)
-                        fresh = self.integrate_step(e, m, s, w, h)
+                fresh = self.plant.control_step(e, m, s, io, w, dt, n_sub, fresh)
                 s.step[e] = s.step[e] + 1
                 if self.diverged(e, s):
                     s.frozen[e] = 1
@@ -158,13 +97,6 @@ class Engine:
             if e < self.envs:
                 self.advance_env(e, self.m, self.s, self.io, self.w, n_ctrl, n_sub, dt, step0, record_every)
 
-    @ti.func
-    def dynamics_env(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), h):
-        forward_kinematics(m, s, w, e, self.nb)
-        external_forces(m, s, w, e, self.nb, self.nr, h)
-        joint_torques(m, s, io, w, e, self.nb, h)
-        articulated_body(m, w, e, self.nb, self.floating)
-
     @ti.kernel
     def accelerations(self, h: ti.f64):
         """qdd and the base acceleration for the current state and io.target, without integrating
@@ -172,4 +104,4 @@ class Engine:
         for i in range(self.loop.iterations):
             e = self.loop.env(i)
             if e < self.envs:
-                self.dynamics_env(e, self.m, self.s, self.io, self.w, h)
+                self.plant.dynamics(e, self.m, self.s, self.io, self.w, h)
