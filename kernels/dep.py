@@ -16,7 +16,7 @@ mirrored input gives a bitwise mirrored output.
 import taichi as ti
 
 from .learning import clip, record_C_h_A, reward_weight
-from .matvec import TreeSums
+from .matvec import MOTORS, SENSORS, TreeSums
 
 HISTORY = 12
 KERNEL_PARAMS = ("urate", "synboost", "indnorm", "reg_exp", "timedist", "eps_h", "chi_norm", "eps_A", "learn_model",
@@ -109,7 +109,7 @@ class DEPKernel(TreeSums):
             for j in range(n):
                 self.chi[e, j] = self.chi[e, j] * s
         for i in range(m):                          # μ = Aᵀχ
-            self.mu[e, i] = self.matT_vec_n(e, self.A, i, self.chi)
+            self.mu[e, i] = self.matT_vec(e, self.A, i, self.chi, SENSORS)
         w = reward_weight(r, self.rbar[e], self.p_reward_gain[e])
         self.rbar[e] = self.rbar[e] + (r - self.rbar[e]) / self.p_reward_tau[e]
         ur, eh = self.p_urate[e], self.p_eps_h[e]
@@ -134,7 +134,7 @@ class DEPKernel(TreeSums):
             if th > 0:
                 ya = self.Y[e, th - 1, i]
             yb = self.Y[e, th, i]
-            self.mu[e, i] = (ya - yb) - self.matT_vec_n(e, self.A, i, self.xf)     # ξ_i (μ is free scratch here)
+            self.mu[e, i] = (ya - yb) - self.matT_vec(e, self.A, i, self.xf, SENSORS)     # ξ_i (μ is free scratch here)
         for j in range(n):
             for i in range(m):
                 self.A[e, j, i] = self.A[e, j, i] + clip(eA * (self.xf[e, j] * self.mu[e, i]), cm)

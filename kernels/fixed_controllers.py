@@ -12,12 +12,20 @@ import taichi as ti
 from .matvec import TreeSums
 
 
-@ti.data_oriented
-class ConstantKernel:
-    """y_i = u for every motor."""
+class OpenLoop:
+    """A controller kernel that ignores the sensors and records nothing."""
 
     def __init__(self, ns, nm):
         self.ns, self.nm = ns, nm
+
+    @ti.func
+    def record(self, e, rec: ti.template(), slot, offset):
+        pass
+
+
+@ti.data_oriented
+class ConstantKernel(OpenLoop):
+    """y_i = u for every motor."""
 
     def allocate(self, f):
         self.u = f.per_env(ti.f64)
@@ -27,17 +35,10 @@ class ConstantKernel:
         for i in range(self.nm):
             io.y[e, i] = self.u[e]
 
-    @ti.func
-    def record(self, e, rec: ti.template(), slot, offset):
-        pass
-
 
 @ti.data_oriented
-class SineKernel:
+class SineKernel(OpenLoop):
     """Open loop: y_i = amplitude * sin(2 pi frequency t + i * phase)."""
-
-    def __init__(self, ns, nm):
-        self.ns, self.nm = ns, nm
 
     def allocate(self, f):
         self.amplitude = f.per_env(ti.f64)
@@ -48,11 +49,6 @@ class SineKernel:
     def act(self, e, step, t, io: ti.template()):
         for i in range(self.nm):
             io.y[e, i] = self.amplitude[e] * ti.sin(2.0 * 3.141592653589793 * self.frequency[e] * t + i * self.phase[e])
-
-    @ti.func
-    def record(self, e, rec: ti.template(), slot, offset):
-        pass
-
 
 @ti.data_oriented
 class LinearKernel(TreeSums):

@@ -31,7 +31,7 @@ is formed by transforming the columns, then the rows, of Σ (each step exact und
 import taichi as ti
 
 from ..enums import PAIR_A, PAIR_B, PAIR_SINGLE
-from .matvec import TreeSums
+from .matvec import MOTORS, SENSORS, TreeSums
 
 RULES = ("ulr", "homeokinesis", "pimax")
 
@@ -246,12 +246,12 @@ class LearningKernel(TreeSums):
         step forward through the model of the loop, plus the new model error (PiMax, τ = 2)."""
         n, m = ti.static(self.ns, self.nm)
         for i in range(m):
-            self.cdx[e, i] = self.mat_vec_n(e, self.C, i, self.dx)   # C δx, reused as δz
+            self.cdx[e, i] = self.mat_vec(e, self.C, i, self.dx, SENSORS)   # C δx, reused as δz
             self.dz[e, i] = self.gp[e, i] * self.cdx[e, i]          # G′ C δx (scratch)
         cd = self.p_clip_dx[e]
         for j in range(n):
-            ag = self.mat_vec_m(e, self.A, j, self.dz)
-            self.dxp[e, j] = clip((ag + self.mat_vec_n(e, self.S, j, self.dx)) + self.xi[e, j], cd)
+            ag = self.mat_vec(e, self.A, j, self.dz, MOTORS)
+            self.dxp[e, j] = clip((ag + self.mat_vec(e, self.S, j, self.dx, SENSORS)) + self.xi[e, j], cd)
 
     @ti.func
     def perturbations(self, e):
@@ -279,11 +279,11 @@ class LearningKernel(TreeSums):
         eps, beta = self.p_eps[e], self.p_beta[e]
         propagated = self.p_delta_x[e] >= 2.0        # propagate() has left C δx in cdx
         for i in range(m):
-            self.dy[e, i] = self.gp[e, i] * self.matT_vec_n(e, self.A, i, dplus)   # δy = g′ ⊙ Aᵀδx₊
+            self.dy[e, i] = self.gp[e, i] * self.matT_vec(e, self.A, i, dplus, SENSORS)   # δy = g′ ⊙ Aᵀδx₊
             if propagated:
                 self.dz[e, i] = self.cdx[e, i]                      # δz = C δx, from propagate
             else:
-                self.dz[e, i] = self.mat_vec_n(e, self.C, i, self.dx)   # δz = C δx
+                self.dz[e, i] = self.mat_vec(e, self.C, i, self.dx, SENSORS)   # δz = C δx
             self.gam[e, i] = 2.0 * beta * self.dy[e, i] * self.dz[e, i]
             gy = self.gam[e, i] * self.y1[e, i]
             em = eps
@@ -355,7 +355,7 @@ class LearningKernel(TreeSums):
                 for j in range(n):
                     self.bn[e, j] = self.TA[e, j, i] * self.TA[e, j, k]
                 self.K[e, i, k] = self.tree_n(e)
-            self.rhs[e, i] = self.matT_vec_n(e, self.TA, i, self.xi)
+            self.rhs[e, i] = self.matT_vec(e, self.TA, i, self.xi, SENSORS)
         self.add_reg(e, lam)
         self.solve_pair_basis(e, self.eta)
         # ζ = η / g′, optionally clipped
@@ -377,7 +377,7 @@ class LearningKernel(TreeSums):
         self.solve_pair_basis(e, self.mu)
         # v = Cᵀμ, γ = 2 μ⊙ζ, ΔC = ε (μ vᵀ − (γ⊙y1) x1ᵀ)
         for j in range(n):
-            self.v[e, j] = self.matT_vec_m(e, self.C, j, self.mu)
+            self.v[e, j] = self.matT_vec(e, self.C, j, self.mu, MOTORS)
         eps = self.p_eps[e]
         for i in range(m):
             self.gam[e, i] = 2.0 * self.mu[e, i] * self.zeta[e, i]
@@ -392,14 +392,14 @@ class LearningKernel(TreeSums):
         a = tanh z, g′ = 1 − a² (PiMax: gp_offset − a²)."""
         n, m = ti.static(self.ns, self.nm)
         for j in range(n):
-            ay = self.mat_vec_m(e, self.A, j, self.y1)
-            sx = self.mat_vec_n(e, self.S, j, self.xbar1)
+            ay = self.mat_vec(e, self.A, j, self.y1, MOTORS)
+            sx = self.mat_vec(e, self.S, j, self.xbar1, SENSORS)
             self.xi[e, j] = self.xn[e, j] - ((ay + sx) + self.b[e, j])
         off = 1.0
         if ti.static(self.pimax):
             off = self.p_gp_offset[e]
         for i in range(m):
-            t = ti.tanh(self.mat_vec_n(e, self.C, i, self.xbar1) + self.h[e, i])
+            t = ti.tanh(self.mat_vec(e, self.C, i, self.xbar1, SENSORS) + self.h[e, i])
             self.gp[e, i] = off - t * t
             if ti.static(self.pimax):
                 self.a[e, i] = t

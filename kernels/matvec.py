@@ -5,16 +5,18 @@ them, the sensor smoothing and the motor output y = tanh(C x̄ + h).
 Every sum over channels goes through spatial.tree_sum on a scratch row (bn over the ns sensor
 channels, bm over the nm motor channels), so it is exact under the body's mirror map (mirror
 partners are adjacent leaves of the tree) and independent of the batch. Names:
-  mat_vec_n(M, i, v)    (M v)_i  = Σ_j M[i, j] v[j], j over the sensors
-  mat_vec_m(M, i, v)    (M v)_i  = Σ_k M[i, k] v[k], k over the motors
-  matT_vec_n(M, k, v)   (Mᵀ v)_k = Σ_j M[j, k] v[j], j over the sensors
-  matT_vec_m(M, j, v)   (Mᵀ v)_j = Σ_i M[i, j] v[i], i over the motors
+  mat_vec(M, i, v, SENSORS)    (M v)_i  = Σ_j M[i, j] v[j], j over the sensors
+  mat_vec(M, i, v, MOTORS)     (M v)_i  = Σ_k M[i, k] v[k], k over the motors
+  matT_vec(M, k, v, SENSORS)   (Mᵀ v)_k = Σ_j M[j, k] v[j], j over the sensors
+  matT_vec(M, j, v, MOTORS)    (Mᵀ v)_j = Σ_i M[i, j] v[i], i over the motors
 A kernel using these has ns, nm, the scratch rows bn (E, ns) and bm (E, nm), and for
 smooth/output the fields p_s4avg (E,), xbar and xn (E, ns), C (E, nm, ns), h (E, nm).
 """
 import taichi as ti
 
 from . import spatial as sp
+
+SENSORS, MOTORS = 0, 1       # which channels a product sums over
 
 
 class TreeSums:
@@ -29,28 +31,33 @@ class TreeSums:
         return self.bm[e, 0]
 
     @ti.func
-    def mat_vec_n(self, e, M: ti.template(), i, v: ti.template()):
-        for j in range(self.ns):
-            self.bn[e, j] = M[e, i, j] * v[e, j]
-        return self.tree_n(e)
+    def contract(self, e, M: ti.template(), i, v: ti.template(), buf: ti.template(), size: ti.template(),
+                 transposed: ti.template()):
+        """Σ_j M[i, j] v[j] (transposed: Σ_j M[j, i] v[j]) for j < size, through the tree on buf."""
+        for j in range(size):
+            if ti.static(transposed):
+                buf[e, j] = M[e, j, i] * v[e, j]
+            else:
+                buf[e, j] = M[e, i, j] * v[e, j]
+        sp.tree_sum(buf, e, 0, size)
+        return buf[e, 0]
 
     @ti.func
-    def mat_vec_m(self, e, M: ti.template(), i, v: ti.template()):
-        for k in range(self.nm):
-            self.bm[e, k] = M[e, i, k] * v[e, k]
-        return self.tree_m(e)
+    def product(self, e, M: ti.template(), i, v: ti.template(), over: ti.template(), transposed: ti.template()):
+        out = 0.0
+        if ti.static(over == SENSORS):
+            out = self.contract(e, M, i, v, self.bn, self.ns, transposed)
+        else:
+            out = self.contract(e, M, i, v, self.bm, self.nm, transposed)
+        return out
 
     @ti.func
-    def matT_vec_n(self, e, M: ti.template(), k, v: ti.template()):
-        for j in range(self.ns):
-            self.bn[e, j] = M[e, j, k] * v[e, j]
-        return self.tree_n(e)
+    def mat_vec(self, e, M: ti.template(), i, v: ti.template(), over: ti.template()):
+        return self.product(e, M, i, v, over, False)
 
     @ti.func
-    def matT_vec_m(self, e, M: ti.template(), j, v: ti.template()):
-        for i in range(self.nm):
-            self.bm[e, i] = M[e, i, j] * v[e, i]
-        return self.tree_m(e)
+    def matT_vec(self, e, M: ti.template(), i, v: ti.template(), over: ti.template()):
+        return self.product(e, M, i, v, over, True)
 
     @ti.func
     def smooth(self, e, io: ti.template()):
@@ -66,4 +73,4 @@ class TreeSums:
     def output(self, e, io: ti.template()):
         """io.y = tanh(C x̄_k + h), x̄_k = xn (the controller K(x) = g(Cx + h), the paper's Eq. 5)."""
         for i in range(self.nm):
-            io.y[e, i] = ti.tanh(self.mat_vec_n(e, self.C, i, self.xn) + self.h[e, i])
+            io.y[e, i] = ti.tanh(self.mat_vec(e, self.C, i, self.xn, SENSORS) + self.h[e, i])

@@ -145,6 +145,16 @@ def _topology(spec: B.BodySpec):
             None if spec.map_world is None else spec.map_world["n"])
 
 
+def _ranges(owner, nb):
+    """(start, count) per segment b of the contiguous run of items with owner == b (start 0 if none)."""
+    start, count = np.zeros(nb, np.int32), np.zeros(nb, np.int32)
+    for b in range(nb):
+        idx = np.nonzero(owner == b)[0]
+        count[b] = len(idx)
+        start[b] = idx[0] if len(idx) else 0
+    return start, count
+
+
 def compile_model(name: str, specs: list[B.BodySpec], source: str, ground: dict) -> Model:
     """Stack one BodySpec per env into a Model. `ground` maps the ground material's fields
     (hardness, elasticity, roughness, slip) to per-env arrays."""
@@ -159,22 +169,12 @@ def compile_model(name: str, specs: list[B.BodySpec], source: str, ground: dict)
     nb = len(segs)
     parent = np.array([s.parent for s in segs], dtype=np.int32)
     _check_bfs(parent, [s.name for s in segs], source)
-    child_start = np.zeros(nb, np.int32)
-    child_count = np.zeros(nb, np.int32)
-    for b in range(nb):
-        kids = np.nonzero(parent == b)[0]
-        child_count[b] = len(kids)
-        child_start[b] = kids[0] if len(kids) else 0
+    child_start, child_count = _ranges(parent, nb)
 
     # contacts sorted by segment (stable: the description's order within a segment)
     corder = sorted(range(len(s0.contacts)), key=lambda i: s0.contacts[i][0])
     contact_body = np.array([s0.contacts[i][0] for i in corder], dtype=np.int32)
-    contact_start = np.zeros(nb, np.int32)
-    contact_count = np.zeros(nb, np.int32)
-    for b in range(nb):
-        idx = np.nonzero(contact_body == b)[0]
-        contact_count[b] = len(idx)
-        contact_start[b] = idx[0] if len(idx) else 0
+    contact_start, contact_count = _ranges(contact_body, nb)
 
     A = {}
 

@@ -94,3 +94,13 @@ def resolve(user: dict, tables: list[tuple[str, dict]], envs: int, where: str = 
 
 def describe(table: dict) -> str:
     return "\n".join(f"  {n:<20} default {p.default:<10g} {p.allowed():<40} {p.doc}" for n, p in sorted(table.items()))
+
+
+def reward_stream(rewards, T, E, where):
+    """(T, E) float64 rewards of a replay (zeros when None); one-line error for another shape."""
+    if rewards is None:
+        return np.zeros((T, E))
+    r = np.asarray(rewards, dtype=np.float64)
+    if r.shape != (T, E):
+        raise ParamError(f"{where}: rewards must have shape ({T}, {E}), got {r.shape}")
+    return r

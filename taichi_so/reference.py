@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from .errors import ParamError
+from .params import reward_stream
 
 RULES = {"ulr": "ulr", "homeokinesis": "homeokinesis", "hk": "homeokinesis", "pimax": "pimax", "dep": "dep"}
 
@@ -527,12 +528,7 @@ def reference_replay(rule, sensors, params=None, rewards=None, sensor_mirror=Non
     m = n if m is None else int(m)
     sched = _schedules(params, T, E, rule)
     table = RULE_DEFAULTS[rule]
-    if rewards is None:
-        r = np.zeros((T, E))
-    else:
-        r = np.asarray(rewards, dtype=np.float64)
-        if r.shape != (T, E):
-            raise ParamError(f"reference: rewards must have shape ({T}, {E}), got {r.shape}")
+    r = reward_stream(rewards, T, E, "reference")
 
     keys = {"dep": ("C", "h", "A", "xbar", "rbar", "C_upd"),
             "pimax": ("C", "h", "A", "S", "b", "xbar", "rbar", "xi1", "Sigma")}.get(

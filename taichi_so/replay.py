@@ -26,7 +26,7 @@ import numpy as np
 from . import controllers as ctl
 from . import runtime
 from .errors import ParamError
-from .params import check_table_values
+from .params import check_table_values, reward_stream
 
 MAX_CHUNK = 1024
 MAX_CHUNK_DOUBLES = 4_000_000
@@ -91,12 +91,7 @@ def replay(controller, sensors, params=None, rewards=None, m=None, mirror=None, 
     m = n if m is None else int(m)
     if m < 1:
         raise ParamError(f"replay: m must be a positive integer, got {m}")
-    if rewards is None:
-        r = np.zeros((T, E))
-    else:
-        r = np.asarray(rewards, dtype=np.float64)
-        if r.shape != (T, E):
-            raise ParamError(f"replay: rewards must have shape ({T}, {E}), got {r.shape}")
+    r = reward_stream(rewards, T, E, "replay")
     sched = _schedules(ctrl, params, T, E)
 
     shapes = dict(y=(m,), **ctrl.output_shapes(n, m))
