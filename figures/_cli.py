@@ -8,8 +8,8 @@ numbers written atomically, the PNG, the printed verdicts).
     ...
     _cli.finish(args.out, stem, result, fig)         # writes stem.json, stem.png; prints the claims
 
-A claim is a dict with at least `claim` (its text), and `holds`, `of`, `verdict` when it is
-judged over seeds; `text` instead of a verdict for a measured quantity.
+A claim is a dict with `claim` (its text, if the key does not say it), and `holds`, `of`,
+`verdict` when it is judged over seeds; `text` instead of a verdict for a measured quantity.
 """
 from __future__ import annotations
 
@@ -79,8 +79,9 @@ def finish(out_dir, stem, result, fig=None, print_json=False):
     if print_json:
         print(json.dumps(result, indent=1, default=jsonable))
     for k, c in result.get("claims", {}).items():
+        text = f"claim {k}: {c['claim']}:" if "claim" in c else f"claim {k}:"
         if "holds" in c and "of" in c:
-            print(f"claim {k}: {c['claim']}: {c['holds']}/{c['of']} {c.get('verdict', '')}".rstrip())
+            print(f"{text} {c['holds']}/{c['of']} {c.get('verdict', '')}".rstrip())
         else:
-            print(f"claim {k}: {c['claim']}: {c.get('verdict', c.get('text', ''))}")
+            print(f"{text} {c.get('verdict', c.get('text', ''))}".rstrip())
     return result

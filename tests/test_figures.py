@@ -64,7 +64,8 @@ def _check_twowheeled(name, res, tmp_path, controller="ulr", protocol="paper"):
     assert any(k.startswith(tw.ALIVE_CLAIM) for k in claims)
     conditions = res.get("conditions") or res.get("by_condition")
     for c in conditions.values():
-        _counted(c["alive"], c["seeds"])
+        a = c["alive"]          # a count (its verdict is the alive claim's, counted above)
+        assert a["of"] == c["seeds"] and a["fraction"] == round(a["holds"] / a["of"], 3)
         assert {"C_motion", "h_motion", "C_drift", "so2_index", "rotation_angle"} <= set(c["median"])
         if c["labels"]:     # a body (the ideal plant of so2_sensitivity has none)
             assert {"sensor_std", "h_periodicity"} <= set(c["median"])
