@@ -44,17 +44,21 @@ class Video:
     params: dict
     phases: tuple = ((hu.SECONDS, {}),)     # (seconds, body parameters of the phase)
     what: str = ""
+    holds: object = None       # figure JSON -> bool per seed of the condition, for JSONs whose claims lack `envs`
 
 
 VIDEOS = {
     "S1": Video("fig1_braitenberg_man", "rmp", "humanoid", "fixed",
                 dict(power_factor=0.6, s4avg=15.0, noise=0.01, noise_seconds=5.0, c=-1.2),
                 ((120.0, dict(bungee_k=HANG)), (60.0, dict(bungee_k=STAND)), (60.0, dict(bungee_k=HANG))),
-                what="the Braitenberg man's running motion pattern: hung, standing, hung again"),
+                what="the Braitenberg man's running motion pattern: hung, standing, hung again",
+                holds=lambda d: _rows(d["per_env"]["hang"]["running"], 3)),       # c = -1.2 is the 4th coupling
     "S4": Video("fig8_bungee_least_biased", "dep urate=0.001: emerges", "humanoid", "dep", dict(PAPER, urate=0.001),
-                what="the least biased start on the bungee: a whole-body pattern"),
+                what="the least biased start on the bungee: a whole-body pattern",
+                holds=lambda d: _rows(d["per_env"]["dep"]["emerged"], 0)),
     "S5": Video("fig10_yaw_sensor", "dep urate=0.001: loops", "humanoid_rot", "dep", dict(PAPER, urate=0.001),
-                what="the lateral-axis rotation sensor: looping"),
+                what="the lateral-axis rotation sensor: looping",
+                holds=lambda d: _rows(d["per_env"]["dep"]["turns"], 0) >= 1.0),
     "S6": Video("sect7_3_start_in_mode", "ulr eps=0.001: resumes", "humanoid", "ulr",
                 dict(c_init=-1.2, h_init=0.0, s4avg=15.0, power_factor=0.6, noise=0.01, noise_seconds=5.0, eps=0.001),
                 ((600.0, dict(bungee_k=HANG)), (60.0, dict(bungee_k=STAND)), (60.0, dict(bungee_k=HANG))),
@@ -62,30 +66,46 @@ VIDEOS = {
     "S7": Video("fig11_hexapod_sway", "dep urate=0.001: sways", "hexapod", "dep", dict(PAPER, urate=0.001),
                 ((60.0, {}),), what="the hexapod's first minute after the drop (the swaying phase)"),
     "S8": Video("fig12_hexapod_jump", "dep urate=0.001: jumps", "hexapod", "dep", dict(PAPER, urate=0.001),
-                what="the hexapod's jumping pattern"),
+                what="the hexapod's jumping pattern",
+                holds=lambda d: _rows(d["per_env"]["dep"]["jump"], 0)),
     "S10": Video("fig14_reward_forward", "dep: forward jumping", "hexapod", "dep",
                  dict(PAPER, urate=0.001, reward_gain=10.0),
-                 what="jumping guided by the forward-velocity reward"),
+                 what="jumping guided by the forward-velocity reward",
+                 holds=lambda d: _rows(d["per_env"]["dep"]["plain"]["jump"], 1)
+                 & (np.asarray(d["per_env"]["dep"]["forward_gain"]) >= 1.0)),
 }
 
 
+def _rows(values, condition):
+    """The seeds of condition `condition` (SEEDS envs each) of a per-env list."""
+    return np.asarray(values)[condition * SEEDS:(condition + 1) * SEEDS]
+
+
 def figure_json(figdir, v):
-    """The figure's JSON that holds the claim (the all-rules file or the rule's own), or None."""
+    """(path, claim, JSON) of the figure's JSON that holds the claim (the all-rules file or the
+    rule's own), or Nones."""
     for stem in (v.figure, f"{v.figure}_{v.controller}"):
         path = os.path.join(figdir, stem + ".json")
         if os.path.exists(path):
             with open(path) as fh:
                 d = json.load(fh)
             if v.claim in d.get("claims", {}):
-                return path, d["claims"][v.claim]
-    return None, None
+                return path, d["claims"][v.claim], d
+    return None, None, None
 
 
 def choose(figdir, v):
     """(seed index, holds, note)."""
-    path, c = figure_json(figdir, v)
+    path, c, d = figure_json(figdir, v)
     if c is None:
         return 0, None, f"no {v.figure} JSON with claim '{v.claim}' in {figdir}: the first seed"
+    if "envs" not in c and v.holds is not None:     # written before claims listed their seeds
+        ok = np.asarray(v.holds(d), dtype=bool)
+        if len(ok) != SEEDS or int(ok.sum()) != c["holds"]:
+            return 0, None, f"{path}: its per-env numbers do not give the claim's count: the first seed"
+        c = dict(c, envs=np.nonzero(ok)[0].tolist())
+    if "envs" not in c and c.get("holds") in (0, c.get("of")):      # in no seed, or in every seed
+        c = dict(c, envs=list(range(c["of"])) if c["holds"] else [])
     if "envs" not in c:
         return 0, None, f"{path} predates per-seed claims: the first seed"
     if not c["envs"]:

@@ -403,3 +403,12 @@ def test_videos_pick_the_first_seed_where_the_claim_holds(tmp_path):
     claims[v.claim]["envs"] = []
     (tmp_path / f"{v.figure}.json").write_text(json.dumps({"claims": claims}))
     assert videos.choose(str(tmp_path), v)[:2] == (0, False)
+    # a JSON written before claims listed their seeds: the per-env measure the claim rests on
+    jump = [False] * 16 + [True] * 16            # the default-rate condition's rows are not the claim's
+    jump[6] = jump[9] = True
+    claims = {v.claim: {"holds": 2, "of": 16}}
+    (tmp_path / f"{v.figure}.json").write_text(json.dumps({"claims": claims, "per_env": {"dep": {"jump": jump}}}))
+    assert videos.choose(str(tmp_path), v)[:2] == (6, True)
+    claims[v.claim]["holds"] = 3                 # numbers that do not give the count: not trusted
+    (tmp_path / f"{v.figure}.json").write_text(json.dumps({"claims": claims, "per_env": {"dep": {"jump": jump}}}))
+    assert videos.choose(str(tmp_path), v)[:2] == (0, None)
