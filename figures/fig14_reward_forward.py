@@ -52,8 +52,8 @@ CLAIMS = {"forward jumping": "reward guidance turns jumping into forward jumping
 def conditions(rule, reward_tau=None):
     rate = {hu.RULES[rule]: hu.PAPER_RATE}
     key = f"{hu.RULES[rule]}={hu.PAPER_RATE:g}"
-    guided = dict(rate, reward_gain=KAPPA, **({} if reward_tau is None else {"reward_tau": reward_tau}))
-    return ([(f"{key} unguided", dict(rate, reward_gain=0.0)), (f"{key} guided", guided)],
+    tau = {} if reward_tau is None else {"reward_tau": reward_tau}    # no effect on the unguided rows (w = 1)
+    return ([(f"{key} unguided", dict(rate, reward_gain=0.0, **tau)), (f"{key} guided", dict(rate, reward_gain=KAPPA, **tau))],
             [(f"{key} vz sensor", dict(rate, reward_gain=0.0))])
 
 
