@@ -16,12 +16,22 @@ mirrored input gives a bitwise mirrored output.
 import taichi as ti
 
 from .learning import clip, record_C_h_A, reward_weight
-from .matvec import MOTORS, SENSORS, TreeSums
+from .matvec import MOTORS, SENSORS, TreeSums, allocate
 
 HISTORY = 12
 KERNEL_PARAMS = ("urate", "synboost", "indnorm", "reg_exp", "timedist", "eps_h", "chi_norm", "eps_A", "learn_model",
                  "clip_model", "s4avg", "learning", "warmup", "reward_gain", "reward_tau")
 H_CLIP, H_DECAY, ROW_GAIN, C_MAX, CHI_EPS = 0.05, 0.001, 0.3, 5.0, 0.001   # LPZRobots' constants
+F = ti.f64
+# DEP's arrays (matvec.allocate): name, shape (m motors, n sensors, H history slots), dtype, role
+ARRAYS = (
+    ("C", "mn", F, "state"), ("C_upd", "mn", F, "state"), ("h", "m", F, "state"), ("A", "nm", F, "state"),
+    ("xbar", "n", F, "state"), ("X", "Hn", F, "state"), ("Y", "Hm", F, "state"), ("rbar", "", F, "state"),
+    ("calls", "", ti.i32, "state"),
+    *((name, "n", F, "scratch") for name in ("xn", "chi", "v", "xf", "bn")),
+    *((name, "m", F, "scratch") for name in ("mu", "norm", "bm")),
+    ("CA", "mm", F, "scratch"),
+)
 
 
 @ti.data_oriented
@@ -31,29 +41,8 @@ class DEPKernel(TreeSums):
         self.rule = "dep"
 
     def allocate(self, f):
-        n, m, F = max(self.ns, 1), max(self.nm, 1), ti.f64
-        # state
-        self.C = f.per_env(F, m, n)
-        self.C_upd = f.per_env(F, m, n)
-        self.h = f.per_env(F, m)
-        self.A = f.per_env(F, n, m)
-        self.xbar = f.per_env(F, n)
-        self.X = f.per_env(F, HISTORY, n)
-        self.Y = f.per_env(F, HISTORY, m)
-        self.rbar = f.per_env(F)
-        self.calls = f.per_env(ti.i32)
-        for name in KERNEL_PARAMS:
-            setattr(self, "p_" + name, f.per_env(F))
-        # scratch
-        self.xn = f.per_env(F, n)
-        self.chi = f.per_env(F, n)
-        self.v = f.per_env(F, n)
-        self.xf = f.per_env(F, n)
-        self.bn = f.per_env(F, n)
-        self.mu = f.per_env(F, m)
-        self.norm = f.per_env(F, m)
-        self.bm = f.per_env(F, m)
-        self.CA = f.per_env(F, m, m)
+        params = tuple(("p_" + name, "", F, "param") for name in KERNEL_PARAMS)
+        allocate(self, f, ARRAYS + params, dict(n=max(self.ns, 1), m=max(self.nm, 1), H=HISTORY))
 
     @ti.func
     def x_at(self, e, i, j):

@@ -9,7 +9,7 @@ in the same way without changes to the engine.
 """
 import taichi as ti
 
-from .matvec import TreeSums
+from .matvec import TreeSums, allocate
 
 
 class OpenLoop:
@@ -58,13 +58,13 @@ class LinearKernel(TreeSums):
     def __init__(self, ns, nm):
         self.ns, self.nm = ns, nm
 
+    ARRAYS = (("C", "mn", ti.f64, "state"), ("h", "m", ti.f64, "state"), ("xbar", "n", ti.f64, "state"),
+              ("p_s4avg", "", ti.f64, "param"),
+              ("xn", "n", ti.f64, "scratch"),       # x̄ of this step
+              ("bn", "n", ti.f64, "scratch"))       # the tree-sum row over sensors
+
     def allocate(self, f):
-        self.C = f.per_env(ti.f64, max(self.nm, 1), max(self.ns, 1))
-        self.h = f.per_env(ti.f64, max(self.nm, 1))
-        self.xbar = f.per_env(ti.f64, max(self.ns, 1))
-        self.p_s4avg = f.per_env(ti.f64)
-        self.xn = f.per_env(ti.f64, max(self.ns, 1))     # scratch: x̄ of this step
-        self.bn = f.per_env(ti.f64, max(self.ns, 1))     # scratch: tree-sum row over sensors
+        allocate(self, f, self.ARRAYS, dict(n=max(self.ns, 1), m=max(self.nm, 1)))
 
     @ti.func
     def act(self, e, step, t, io: ti.template()):

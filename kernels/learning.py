@@ -31,7 +31,7 @@ is formed by transforming the columns, then the rows, of Σ (each step exact und
 import taichi as ti
 
 from ..enums import PAIR_A, PAIR_B, PAIR_SINGLE
-from .matvec import MOTORS, SENSORS, TreeSums
+from .matvec import MOTORS, SENSORS, TreeSums, allocate
 
 RULES = ("ulr", "homeokinesis", "pimax")
 
@@ -45,6 +45,38 @@ PIMAX_KERNEL_PARAMS = ("eps", "eps_A", "beta", "s4avg", "learning", "learn_model
                        "sigma", "eps_sigma", "sigma_ridge", "metric", "gp_offset", "act_first", "reward_gain",
                        "reward_tau")
 PIMAX_DAMPING_CLIP = 0.05     # LPZRobots clips the damping increment of C at 0.05
+
+F, I = ti.f64, ti.i32
+# The learning kernels' arrays (matvec.allocate): name, shape (m motors, n sensors), dtype, role
+ARRAYS = (
+    # state (docs/learning.md "State")
+    ("C", "mn", F, "state"), ("h", "m", F, "state"), ("A", "nm", F, "state"), ("S", "nn", F, "state"),
+    ("b", "n", F, "state"), ("xbar", "n", F, "state"), ("xbar1", "n", F, "state"), ("xbar2", "n", F, "state"),
+    ("y1", "m", F, "state"), ("xi1", "n", F, "state"), ("rbar", "", F, "state"), ("calls", "", I, "state"),
+    # mirror pair basis of the motor channels (shared by all envs)
+    ("pair_role", "m", I, "shared"), ("pair_partner", "m", I, "shared"), ("pair_sign", "m", F, "shared"),
+    # scratch, sensor-sized: x̄_k of this call, ξ, δx, δx₊, Cᵀμ, the tree-sum row over sensors
+    ("xn", "n", F, "scratch"), ("xi", "n", F, "scratch"), ("dx", "n", F, "scratch"), ("dxp", "n", F, "scratch"),
+    ("v", "n", F, "scratch"), ("bn", "n", F, "scratch"),
+    # scratch, motor-sized: the tree-sum row over motors, g′, δy, δz, C δx (propagated modes), γ, Δh, ...
+    *((name, "m", F, "scratch") for name in ("bm", "gp", "dy", "dz", "cdx", "gam", "dh", "eta", "zeta", "mu", "rhs",
+                                              "sol")),
+    ("dC", "mn", F, "scratch"),
+)
+PIMAX_ARRAYS = (
+    ("Sigma", "nn", F, "state"),                 # Σ, running covariance of δx₊
+    ("s_role", "n", I, "shared"), ("s_partner", "n", I, "shared"), ("s_sign", "n", F, "shared"),  # sensor pair basis
+    ("Kn", "nn", F, "scratch"),                  # T (Σ + ridge I) Tᵀ, then its Cholesky factor
+    ("TS", "nn", F, "scratch"),                  # Σ Tᵀ
+    ("rhs_n", "n", F, "scratch"), ("sol_n", "n", F, "scratch"),
+    ("u", "n", F, "scratch"),                    # Σ⁻¹ δx₊
+    ("a", "m", F, "scratch"),                    # tanh(C x1 + h), the action the model learns with
+)
+HOMEOKINESIS_ARRAYS = (
+    ("K", "mm", F, "scratch"),                   # T M Tᵀ, then its Cholesky factor L (lower)
+    ("TA", "nm", F, "scratch"),                  # A Tᵀ
+    ("TC", "mn", F, "scratch"),                  # T C
+)
 
 
 def kernel_params(rule):
@@ -157,64 +189,9 @@ class LearningKernel(TreeSums):
 
     # -- fields ------------------------------------------------------------------------------
     def allocate(self, f):
-        n, m = max(self.ns, 1), max(self.nm, 1)
-        F = ti.f64
-        # state (docs/learning.md "State")
-        self.C = f.per_env(F, m, n)
-        self.h = f.per_env(F, m)
-        self.A = f.per_env(F, n, m)
-        self.S = f.per_env(F, n, n)
-        self.b = f.per_env(F, n)
-        self.xbar = f.per_env(F, n)
-        self.xbar1 = f.per_env(F, n)
-        self.xbar2 = f.per_env(F, n)
-        self.y1 = f.per_env(F, m)
-        self.xi1 = f.per_env(F, n)
-        self.rbar = f.per_env(F)
-        self.calls = f.per_env(ti.i32)
-        # parameters
-        for name in kernel_params(self.rule):
-            setattr(self, "p_" + name, f.per_env(F))
-        # mirror pair basis of the motor channels (shared by all envs)
-        self.pair_role = f.shared(ti.i32, m)
-        self.pair_partner = f.shared(ti.i32, m)
-        self.pair_sign = f.shared(F, m)
-        # scratch, sensor-sized
-        self.xn = f.per_env(F, n)     # x̄_k of this call
-        self.xi = f.per_env(F, n)     # ξ
-        self.dx = f.per_env(F, n)     # δx
-        self.dxp = f.per_env(F, n)    # δx₊
-        self.v = f.per_env(F, n)      # Cᵀμ
-        self.bn = f.per_env(F, n)     # tree-sum row over sensors
-        # scratch, motor-sized
-        self.bm = f.per_env(F, m)     # tree-sum row over motors
-        self.gp = f.per_env(F, m)     # g′
-        self.dy = f.per_env(F, m)
-        self.dz = f.per_env(F, m)
-        self.cdx = f.per_env(F, m)    # C δx (propagated modes)
-        self.gam = f.per_env(F, m)    # γ
-        self.dh = f.per_env(F, m)     # Δh
-        self.eta = f.per_env(F, m)
-        self.zeta = f.per_env(F, m)
-        self.mu = f.per_env(F, m)
-        self.rhs = f.per_env(F, m)
-        self.sol = f.per_env(F, m)
-        self.dC = f.per_env(F, m, n)
-        if self.pimax:
-            self.Sigma = f.per_env(F, n, n)   # state: Σ, running covariance of δx₊
-            self.s_role = f.shared(ti.i32, n)  # mirror pair basis of the sensor channels
-            self.s_partner = f.shared(ti.i32, n)
-            self.s_sign = f.shared(F, n)
-            self.Kn = f.per_env(F, n, n)      # T (Σ + ridge I) Tᵀ, then its Cholesky factor
-            self.TS = f.per_env(F, n, n)      # Σ Tᵀ
-            self.rhs_n = f.per_env(F, n)
-            self.sol_n = f.per_env(F, n)
-            self.u = f.per_env(F, n)          # Σ⁻¹ δx₊
-            self.a = f.per_env(F, m)          # tanh(C x1 + h), the action the model learns with
-        if self.homeo:
-            self.K = f.per_env(F, m, m)    # T M Tᵀ, then its Cholesky factor L (lower)
-            self.TA = f.per_env(F, n, m)   # A Tᵀ
-            self.TC = f.per_env(F, m, n)   # T C
+        tables = ARRAYS + (PIMAX_ARRAYS if self.pimax else ()) + (HOMEOKINESIS_ARRAYS if self.homeo else ())
+        params = tuple(("p_" + name, "", F, "param") for name in kernel_params(self.rule))
+        allocate(self, f, tables + params, dict(n=max(self.ns, 1), m=max(self.nm, 1)))
 
     # -- helpers -----------------------------------------------------------------------------
     @ti.func

@@ -18,6 +18,9 @@ ARRAYS rows: (group, name, dtype, shape, source).
           reset     state or io: set by Simulation._reset_state, from INITIAL or zero
           seed      state: the env's RNG seed
           work      scratch: written by the kernels only
+A controller's own arrays are declared the same way, in its kernel's table (kernels/learning.py
+ARRAYS, PIMAX_ARRAYS, HOMEOKINESIS_ARRAYS; kernels/dep.py ARRAYS; LinearKernel.ARRAYS) and
+allocated from it by kernels/matvec.allocate.
 The record row of one env and slot: RECORD_BASE's channels, then the controller's
 (Controller.record_layout); record_offsets() gives the offsets that both the kernel's record
 writer and Simulation's reader use.
