@@ -11,6 +11,8 @@ Linear(C=..., h=...).
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .enums import PAIR_A, PAIR_B
@@ -236,6 +238,14 @@ _SHARED = ("eps", "eps_A", "beta", "s4avg", "c_init", "h_init", "a_init", "s_ini
            "delta_x", "clip_dx", "warmup", "clip_C", "clip_h", "clip_model", "damping", "c_native",
            "reward_gain", "reward_tau")
 PIMAX_PARAMS = {name: LEARNING_PARAMS[name] for name in _SHARED}
+
+
+def _default(name, value, doc=None):
+    """LEARNING_PARAMS[name] with another default (and doc)."""
+    p = LEARNING_PARAMS[name]
+    return dataclasses.replace(p, default=value, doc=p.doc if doc is None else doc)
+
+
 PIMAX_PARAMS.update({
     "eps": Param(0.001, 0.0, 100.0, "ε, controller learning rate (LPZRobots' epsC / 100)"),
     "eps_A": Param(0.05, 0.0, 100.0, "forward-model learning rate"),
@@ -243,12 +253,12 @@ PIMAX_PARAMS.update({
     "s_init": Param(0.05, -100.0, 100.0, "initial S = s_init·I (kept fixed unless learn_S)"),
     "delta_x": Param(3.0, 0.0, 3.0, "(δx, δx₊): 3 = PiMax (ξ_{k-1}, L δx + ξ); 2 = footnote 2: measured sensor "
                                     "change, δx₊ = L δx + ξ; 0 = both measured; 1 = (ξ_{k-1}, ξ_k)", integer=True),
-    "clip_dx": Param(0.1, 0.0, 1e6, "clip of the propagated δx₊ (0 = none)"),
-    "warmup": Param(20.0, 0.0, 2.0 ** 31 - 1, "no updates while the call count k < warmup", integer=True),
-    "clip_C": Param(0.015, 0.0, 1e6, "elementwise clipping of ΔC (0 = none)"),
-    "clip_h": Param(0.05, 0.0, 1e6, "elementwise clipping of Δh (0 = none)"),
-    "clip_model": Param(0.1, 0.0, 1e6, "elementwise clipping of the model updates (0 = none)"),
-    "damping": Param(1e-5, 0.0, 1e3, "cubic damping of C towards c_native·I (0 = off)"),
+    "clip_dx": _default("clip_dx", 0.1, "clip of the propagated δx₊ (0 = none)"),
+    "warmup": _default("warmup", 20.0),
+    "clip_C": _default("clip_C", 0.015, "elementwise clipping of ΔC (0 = none)"),
+    "clip_h": _default("clip_h", 0.05, "elementwise clipping of Δh (0 = none)"),
+    "clip_model": _default("clip_model", 0.1, "elementwise clipping of the model updates (0 = none)"),
+    "damping": _default("damping", 1e-5, "cubic damping of C towards c_native·I (0 = off)"),
     "damping_A": Param(1e-5, 0.0, 1e3, "cubic damping of A towards a_native·I, decay of S (x10) and b (0 = off)"),
     "a_native": Param(1.0, -100.0, 100.0, "target of the model damping: a_native·I"),
     "learn_S": Param(0.0, 0.0, 1.0, "1 = learn S (LPZRobots' extended model)", integer=True),
