@@ -3,15 +3,18 @@ lateral axis as an extra sensor (humanoid_rot) under each learning rule from C =
 rotations about that axis grow until the robot loops, and it loops while its motion is nearly
 left-right symmetric.
 
-The extra sensor (ROTATION, the Hip's body-frame angular velocity about its lateral axis / 10)
-is integrated over the run: angle(t) = 10 * integral of the sensor (records every COARSE_DT,
-then every control step in the window). Claims, per seed and condition:
-  loops      the largest excursion |angle(t) - angle(0)| reaches at least one full turn (2 pi)
+Full turns of the trunk about its lateral axis are counted from the recorded trunk (Thorax)
+pose: the world's vertical seen in the trunk's frame, g = R^T z, turns in the trunk's x-z plane
+by the angle atan2(g_x, g_z), unwrapped (a rotation about the vertical leaves it unchanged);
+pose_turns = its largest excursion from the start / 2 pi. Claims, per seed and condition:
+  loops      pose_turns >= 1 (at least one full turn)
   symmetric  a looping seed's mirror defect in the last window is below MIRROR
-The report also gives each seed's number of full turns (that excursion / 2 pi), the same count
-from the recorded trunk pose as a cross-check (pose_turns: the world's vertical seen in the
-trunk's frame, g = R^T z, turns in the trunk's x-z plane by the angle atan2(g_x, g_z), unwrapped;
-a rotation about the vertical leaves it unchanged), and the measures of figures/_humanoid.py.
+The report also gives `turns`, the same excursion of the integrated extra sensor (ROTATION, the
+Hip's body-frame rate about its lateral axis / 10, times 10, records every COARSE_DT, then every
+control step in the window), and the measures of figures/_humanoid.py. Until 2026-12-16 the
+loops claim was judged on `turns`; the pose cross-check showed that the integrated body rate
+counts turns the trunk does not make (docs/humanoid.md, Fig. 10), so the claim now reads the
+pose, as the issue asks ("count full rotations of the trunk").
 
     taichi-so figure fig10_yaw_sensor [--smoke] [--seeds K] [--seconds S] [--out DIR]
                                       [--controller ulr|homeokinesis|pimax|dep|all]
@@ -53,7 +56,7 @@ def judge(m, sim, coarse, fine, s):
     n = turns(sim, coarse, fine, s)
     m.setdefault("turns", np.zeros(sim.envs))[s] = n
     m.setdefault("pose_turns", np.zeros(sim.envs))[s] = pose_turns(coarse, fine, s)
-    loops = n >= 1.0
+    loops = m["pose_turns"][s] >= 1.0
     return {"loops": loops, "symmetric": loops & m["symmetric"][s]}
 
 
