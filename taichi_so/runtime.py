@@ -63,7 +63,7 @@ def _cache_dir(settings: dict) -> str:
     from . import __version__
 
     tag = "-".join(f"{k}={int(v)}" for k, v in sorted(settings.items()))
-    base = os.environ.get("TAICHI_SO_CACHE", os.path.join(os.path.expanduser("~"), ".cache", "taichi_so"))
+    base = os.environ.get("TAICHI_SO_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "taichi_so")
     return os.path.join(base, f"ticache-{__version__}-{tag}")
 
 
