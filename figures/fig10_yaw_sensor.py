@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from taichi_so.figures import _humanoid as hu
+from taichi_so.metrics import rotation_matrices
 
 NAME = "fig10_yaw_sensor"
 BODY = "humanoid_rot"
@@ -46,9 +47,8 @@ def turns(sim, coarse, fine, s):
 
 def pose_turns(coarse, fine, s):
     """Full turns per env of rows s about the trunk's lateral axis, from the recorded base pose."""
-    q = np.concatenate([coarse["base_quat"][:, s], fine["base_quat"][:, s]])
-    w, x, y, z = (q[..., i] for i in range(4))
-    angle = np.unwrap(np.arctan2(2 * (x * z - w * y), 1 - 2 * (x * x + y * y)), axis=0)
+    g = rotation_matrices(np.concatenate([coarse["base_quat"][:, s], fine["base_quat"][:, s]]))[..., 2, :]  # R^T z
+    angle = np.unwrap(np.arctan2(g[..., 0], g[..., 2]), axis=0)
     return np.abs(angle - angle[0]).max(0) / (2 * np.pi)
 
 

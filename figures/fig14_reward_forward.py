@@ -35,6 +35,7 @@ import os
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.metrics import rotation_matrices
 from taichi_so.figures import _cli
 from taichi_so.figures import _hexapod as hx
 from taichi_so.figures import _humanoid as hu
@@ -61,9 +62,7 @@ def heading_steps(recs):
     """(steps, env): each recorded step's base displacement along the heading (the trunk's x
     axis on the ground, unit length) at the step's start; recs: records in time order."""
     pos = np.concatenate([r["base_pos"] for r in recs])
-    q = np.concatenate([r["base_quat"] for r in recs])
-    w, x, y, z = (q[..., i] for i in range(4))
-    head = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z)], axis=-1)
+    head = rotation_matrices(np.concatenate([r["base_quat"] for r in recs]))[..., :2, 0]
     head /= np.maximum(np.linalg.norm(head, axis=-1, keepdims=True), 1e-12)
     step = np.diff(pos[..., :2], axis=0)
     return (step * head[:-1]).sum(-1)

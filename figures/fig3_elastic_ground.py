@@ -17,6 +17,7 @@ import os
 import numpy as np
 
 import taichi_so as ts
+from taichi_so.metrics import rotation_matrices
 from taichi_so.figures import _cli
 from taichi_so.bodies.twowheeled import TRUNK_CYLINDER, TRUNK_RADIUS
 
@@ -26,10 +27,8 @@ G = 9.81
 
 def axes(quat):
     """Forward (body x) and lateral (body y) axes in the world, from (w, x, y, z) quaternions."""
-    w, x, y, z = np.moveaxis(quat, -1, 0)
-    fwd = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], -1)
-    lat = np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], -1)
-    return fwd, lat
+    R = rotation_matrices(quat)
+    return R[..., :, 0], R[..., :, 1]
 
 
 def measure(seconds):

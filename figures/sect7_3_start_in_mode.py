@@ -29,10 +29,11 @@ import taichi_so as ts
 from taichi_so.figures import _cli
 from taichi_so.figures import _humanoid as hu
 from taichi_so.figures import _modes
+from taichi_so.figures import fig1_braitenberg_man as fig1
 from taichi_so.figures.fig1_braitenberg_man import DECAY, HANG_K, STAND_K, phase
 
 NAME = "sect7_3_start_in_mode"
-START = dict(c_init=-1.2, h_init=0.0, s4avg=15.0, power_factor=0.6, noise=0.01, noise_seconds=5.0)
+START = dict(fig1.SETTING, c_init=fig1.C_RUN, h_init=0.0)     # the Braitenberg man's wiring, learning on
 SEEDS, SECONDS, PHASE_S, WINDOW_S, EARLY_S = 16, 600.0, 60.0, 20.0, 30.0
 SMOKE = dict(seeds=2, seconds=80.0, phase=25.0)
 GROW = 1.2

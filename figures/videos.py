@@ -28,11 +28,14 @@ import taichi_so as ts
 from taichi_so.figures import _cli
 from taichi_so.figures import _humanoid as hu
 from taichi_so.figures import _twowheeled as tw
+from taichi_so.figures import fig1_braitenberg_man as fig1
+from taichi_so.figures import fig14_reward_forward as fig14
+from taichi_so.figures import sect7_3_start_in_mode as sect7_3
 
 FPS, CLIP_S, SEEDS, SEED = 10.0, 20.0, hu.SEEDS, 1
 SMOKE = dict(seconds=3.0, clip=1.0)
 PAPER = dict(hu.START, **tw.protocol_setting("paper"))
-HANG, STAND = 16.0, 12.5       # bungee_k of fig1/Sect. 7.3's hang and stand phases [N/m]
+HANG, STAND = dict(bungee_k=fig1.HANG_K), dict(bungee_k=fig1.STAND_K)   # fig1/Sect. 7.3's hang and stand phases
 
 
 @dataclasses.dataclass
@@ -49,8 +52,8 @@ class Video:
 
 VIDEOS = {
     "S1": Video("fig1_braitenberg_man", "rmp", "humanoid", "fixed",
-                dict(power_factor=0.6, s4avg=15.0, noise=0.01, noise_seconds=5.0, c=-1.2),
-                ((120.0, dict(bungee_k=HANG)), (60.0, dict(bungee_k=STAND)), (60.0, dict(bungee_k=HANG))),
+                dict(fig1.SETTING, c=fig1.C_RUN),
+                ((fig1.SECONDS, HANG), (fig1.PHASE_S, STAND), (fig1.PHASE_S, HANG)),
                 what="the Braitenberg man's running motion pattern: hung, standing, hung again",
                 holds=lambda d: _rows(d["per_env"]["hang"]["running"], 3)),       # c = -1.2 is the 4th coupling
     "S4": Video("fig8_bungee_least_biased", "dep urate=0.001: emerges", "humanoid", "dep", dict(PAPER, urate=0.001),
@@ -60,8 +63,8 @@ VIDEOS = {
                 what="the lateral-axis rotation sensor: looping (DEP's own rate; at 0.001 the trunk loops in 1 seed)",
                 holds=lambda d: _rows(d["per_env"]["dep"]["pose_turns"], 1) >= 1.0),
     "S6": Video("sect7_3_start_in_mode", "ulr eps=0.001: resumes", "humanoid", "ulr",
-                dict(c_init=-1.2, h_init=0.0, s4avg=15.0, power_factor=0.6, noise=0.01, noise_seconds=5.0, eps=0.001),
-                ((600.0, dict(bungee_k=HANG)), (60.0, dict(bungee_k=STAND)), (60.0, dict(bungee_k=HANG))),
+                dict(sect7_3.START, eps=hu.PAPER_RATE),
+                ((sect7_3.SECONDS, HANG), (sect7_3.PHASE_S, STAND), (sect7_3.PHASE_S, HANG)),
                 what="started in the running pattern with learning on: hung, standing, hung again"),
     "S7": Video("fig11_hexapod_sway", "dep urate=0.001: sways", "hexapod", "dep", dict(PAPER, urate=0.001),
                 ((60.0, {}),), what="the hexapod's first minute after the drop (the swaying phase)"),
@@ -69,10 +72,10 @@ VIDEOS = {
                 what="the hexapod's jumping pattern",
                 holds=lambda d: _rows(d["per_env"]["dep"]["jump"], 0)),
     "S10": Video("fig14_reward_forward", "dep: forward jumping", "hexapod", "dep",
-                 dict(PAPER, urate=0.001, reward_gain=10.0),
+                 dict(PAPER, urate=0.001, reward_gain=fig14.KAPPA),
                  what="jumping guided by the forward-velocity reward",
                  holds=lambda d: _rows(d["per_env"]["dep"]["plain"]["jump"], 1)
-                 & (np.asarray(d["per_env"]["dep"]["forward_gain"]) >= 1.0)),
+                 & (np.asarray(d["per_env"]["dep"]["forward_gain"]) >= fig14.FORWARD_MIN)),
 }
 
 
@@ -114,7 +117,8 @@ def choose(figdir, v):
 
 
 def run(v, seed_index, out_dir, name, seconds=None, clip=CLIP_S):
-    """Simulate the env alone through its phases; write its log; returns (log path, wall s)."""
+    """Simulate the env alone through its phases; write its log; returns (log path, wall s,
+    diverged envs)."""
     env_seed = ts.env_seeds(SEED, SEEDS)[seed_index]
     t0, sim, parts = time.time(), None, []
     for sec, body_params in v.phases:
@@ -151,7 +155,7 @@ def main(argv=None):
         seconds, clip = (SMOKE["seconds"], SMOKE["clip"]) if args.smoke else (None, CLIP_S)
         log, sim_wall, diverged = run(v, s, args.out, name, seconds, clip)
         t0 = time.time()
-        gif = animate_log(log, os.path.join(args.out, name + ".gif"), frames=10 ** 6)
+        gif = animate_log(log, os.path.join(args.out, name + ".gif"), frames=10 ** 6)     # every recorded frame
         index[key] = dict(figure=v.figure, claim=v.claim, what=v.what, body=v.body, controller=v.controller,
                           params=v.params, phases=v.phases, seed_index=s, env_seed=int(ts.env_seeds(SEED, SEEDS)[s]),
                           holds=holds, note=note, log=log, video=gif, simulate_wall_s=sim_wall,

@@ -50,6 +50,7 @@ class SineKernel(OpenLoop):
         for i in range(self.nm):
             io.y[e, i] = self.amplitude[e] * ti.sin(2.0 * 3.141592653589793 * self.frequency[e] * t + i * self.phase[e])
 
+
 @ti.data_oriented
 class LinearKernel(TreeSums):
     """y = tanh(C x̄ + h) with fixed C (m x n) and h on the averaged sensors

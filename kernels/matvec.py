@@ -22,7 +22,9 @@ SENSORS, MOTORS = 0, 1       # which channels a product sums over
 def allocate(kernel, f, table, sizes):
     """A controller kernel's fields from its declaration table: rows (name, shape, dtype, role)
     with shape a string of size letters (m motors, n sensors, H history) or "" (one per env);
-    role "shared" allocates without the env axis (the same for every env)."""
+    role "shared" allocates without the env axis (the same for every env). The table stays on
+    the kernel as `arrays`; its "state" rows are what Controller.state snapshots."""
+    kernel.arrays = tuple(table)
     for name, shape, dtype, role in table:
         dims = [sizes[c] for c in shape]
         setattr(kernel, name, f.shared(dtype, *dims) if role == "shared" else f.per_env(dtype, *dims))

@@ -96,9 +96,9 @@ ARRAYS = (
 # state arrays whose reset value is a compiled model array (the others reset to zero)
 INITIAL = {"base_pos": "base_pos0", "base_quat": "base_quat0", "q": "q0", "world_x": "map_x0"}
 
-# the engine's channels of a record row, in order: name, size symbol or number
-RECORD_BASE = (("base_pos", 3), ("base_quat", 4), ("base_vel", 3), ("base_angvel", 3), ("q", "nj"), ("qd", "nj"),
-               ("x", "ns"), ("y", "nm"))
+# the engine's channels of a record row, in order: name, size symbol or number, record group
+RECORD_BASE = (("base_pos", 3, "base"), ("base_quat", 4, "base"), ("base_vel", 3, "base"), ("base_angvel", 3, "base"),
+               ("q", "nj", "joints"), ("qd", "nj", "joints"), ("x", "ns", "sensors"), ("y", "nm", "motors"))
 
 
 def rows(group=None, source=None):
@@ -114,12 +114,20 @@ IO_SNAPSHOT = names(IO, "reset")      # the io arrays a snapshot holds (zero at 
 MODEL_ARRAYS = names(MODEL, "model")
 
 
+def record_groups():
+    """Record group -> the engine's channel names in it (the controller's group is its own)."""
+    out = {}
+    for name, _, group in RECORD_BASE:
+        out.setdefault(group, []).append(name)
+    return out
+
+
 def record_offsets(nb, ns, nm):
     """[(name, offset, size)] of RECORD_BASE for a model; the controller's channels start at
     the returned total."""
     size = {"nj": nb - 1, "ns": ns, "nm": nm}
     out, o = [], 0
-    for name, n in RECORD_BASE:
+    for name, n, _ in RECORD_BASE:
         n = size[n] if isinstance(n, str) else n
         out.append((name, o, n))
         o += n

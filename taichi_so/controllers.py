@@ -43,8 +43,9 @@ class Controller:
         Parameters that only set the initial state take effect at the next reset."""
 
     def state(self, kernel) -> dict:
-        """Name -> field of everything that defines the controller's future."""
-        return {}
+        """Name -> field of everything that defines the controller's future: the "state" rows of
+        the kernel's declaration table (kernels/matvec.allocate); none for a kernel without one."""
+        return {name: getattr(kernel, name) for name, _, _, role in getattr(kernel, "arrays", ()) if role == "state"}
 
     OUTPUTS: dict = {}    # state arrays `replay` can record: name -> per-env shape, "m" motors, "n" sensors
 
@@ -151,9 +152,6 @@ class Linear(Controller):
     def set_params(self, k, p):
         put(k.p_s4avg, np.asarray(p["s4avg"], dtype=np.float64))
 
-    def state(self, k):
-        return {"C": k.C, "h": k.h, "xbar": k.xbar}
-
     def mirror_state(self, snap, mm):
         out = dict(snap)
         n, m = len(mm.sensor_partner), len(mm.motor_partner)
@@ -230,7 +228,6 @@ LEARNING_PARAMS = {
     "zeta_max": Param(0.0, 0.0, 1e6, "homeokinesis: clip ζ elementwise to ±zeta_max (0 = off; LPZRobots Sos 1)"),
 }
 LEARNING_INIT_PARAMS = ("c_init", "h_init", "a_init", "s_init")
-LEARNING_STATE = ("C", "h", "A", "S", "b", "xbar", "xbar1", "xbar2", "y1", "xi1", "rbar", "calls")
 
 # PiMax (LPZRobots, tau = 2): the shared names mean what they mean for the ULR; defaults are
 # LPZRobots' (eps is its epsC / 100, the rate actually applied).
@@ -272,7 +269,6 @@ PIMAX_PARAMS.update({
                        integer=True),
 })
 PIMAX_INIT_PARAMS = LEARNING_INIT_PARAMS + ("sigma_init",)
-PIMAX_STATE = LEARNING_STATE + ("Sigma",)
 
 # DEP (Der & Martius 2015; LPZRobots' dep.cpp defaults).
 DEP_PARAMS = {
@@ -299,7 +295,6 @@ DEP_PARAMS = {
     "reward_tau": LEARNING_PARAMS["reward_tau"],
 }
 DEP_INIT_PARAMS = ("c_init", "h_init", "a_init")
-DEP_STATE = ("C", "C_upd", "h", "A", "xbar", "X", "Y", "rbar", "calls")
 
 
 def upload_params(k, names, p):
@@ -353,7 +348,6 @@ class Learning(Controller):
     rule = "ulr"
     PARAMS = LEARNING_PARAMS
     INIT_PARAMS = LEARNING_INIT_PARAMS   # read at k = 0 only
-    STATE = LEARNING_STATE
     OUTPUTS = {"C": "mn", "h": "m", "A": "nm", "S": "nn", "b": "n", "xbar": "n", "rbar": ""}
 
     def __init__(self):
@@ -402,9 +396,6 @@ class Learning(Controller):
         from .kernels.learning import kernel_params
         upload_params(k, kernel_params(self.rule), p)
 
-    def state(self, k):
-        return {name: getattr(k, name) for name in self.STATE}
-
     def mirror_state(self, snap, mm):
         out = dict(snap)
         sp, ss = np.asarray(mm.sensor_partner), np.asarray(mm.sensor_sign)
@@ -444,7 +435,6 @@ class PiMax(Learning):
     rule = "pimax"
     PARAMS = PIMAX_PARAMS
     INIT_PARAMS = PIMAX_INIT_PARAMS
-    STATE = PIMAX_STATE
     OUTPUTS = dict(Learning.OUTPUTS, Sigma="nn")
 
 
@@ -471,7 +461,6 @@ class DEP(Controller):
     rule = "dep"
     PARAMS = DEP_PARAMS
     INIT_PARAMS = DEP_INIT_PARAMS
-    STATE = DEP_STATE
     OUTPUTS = {"C": "mn", "C_upd": "mn", "h": "m", "A": "nm", "xbar": "n", "rbar": ""}
 
     def make_kernel(self, ns, nm):
@@ -502,8 +491,6 @@ class DEP(Controller):
     def set_params(self, k, p):
         from .kernels.dep import KERNEL_PARAMS
         upload_params(k, KERNEL_PARAMS, p)
-
-    state = Learning.state
 
     def mirror_state(self, snap, mm):
         out = dict(snap)

@@ -13,6 +13,7 @@ They measure the paper's claims without looking at plots:
   irregularity       1 - periodicity: near 1 for irregular, near 0 for periodic signals
   motion             the planar speed and yaw rate of the base, the signals classify reads
   classify           a pattern label per env from these numbers (thresholds in THRESHOLDS)
+  rotation_matrices  the rotation matrices of recorded base quaternions (body axes = columns)
 """
 from __future__ import annotations
 
@@ -197,3 +198,12 @@ def classify(xy, signals, dt, min_period=1.0, max_period=60.0):
             labels.append("irregular")
     return labels, dict(speed=speed, turn_rate=turn, motion_variation=motion_variation, periodicity=peak,
                         period=lag * dt, recurrence=rec, elongation=elong, extent=extent(xy))
+
+
+def rotation_matrices(quat):
+    """(..., 3, 3) rotation matrices of (..., 4) unit quaternions (w, x, y, z); column k is the
+    body's k-th axis in the world."""
+    w, x, y, z = np.moveaxis(np.asarray(quat, dtype=np.float64), -1, 0)
+    return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+                     np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+                     np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)

@@ -32,9 +32,8 @@ from .logs import atomic_savez, read_npz
 from .model import MIRROR_DIAG, compile_model
 from .params import RUN_PARAMS, resolve
 
-BASE_CHANNELS = [(n, k) for n, k in arrays.RECORD_BASE if n.startswith("base_")]
 DEFAULT_RECORD = ("base", "sensors", "motors", "controller")
-GROUPS = ("base", "joints", "sensors", "motors", "controller")
+GROUPS = tuple(arrays.record_groups()) + ("controller",)
 STATE_FIELDS = arrays.STATE_ARRAYS
 IO_FIELDS = arrays.IO_SNAPSHOT
 MAX_STEPS_PER_LAUNCH = 5000
@@ -134,10 +133,10 @@ class Simulation:
         m, f, p = self.model, self.fields.model, self.params
         steps = np.minimum(np.ceil(p["noise_seconds"] / self.dt - 1e-9), 2 ** 31 - 1)
         derived = {"total_mass": m.total_mass(), "noise_steps": steps.astype(np.int32)}
+        source_of = {"topology": m.__getattribute__, "model": m.arrays.__getitem__, "run": p.__getitem__,
+                     "derived": derived.__getitem__}
         for _, name, _, _, source in arrays.rows(arrays.MODEL):
-            value = {"topology": lambda: getattr(m, name), "model": lambda: m.arrays[name],
-                     "run": lambda: p[name], "derived": lambda: derived[name]}[source]()
-            transfer.put(getattr(f, name), value)
+            transfer.put(getattr(f, name), source_of[source](name))
 
     def _reset_state(self, seeds):
         """State and io arrays of taichi_so/arrays.py with source reset: INITIAL's compiled
@@ -248,8 +247,8 @@ class Simulation:
         data = np.concatenate(rows, axis=1) if rows else np.zeros((self.envs, 0, self.fields.io.rec.shape[2]))
         data = np.swapaxes(data, 0, 1)  # time x env x channel
         out["time"] = np.concatenate(times) if times else np.zeros(0)
-        groups = {"base": [n for n, _ in BASE_CHANNELS], "joints": ["q", "qd"], "sensors": ["x"], "motors": ["y"],
-                  "controller": [n for n, _ in self.controller.record_layout(self.model.ns, self.model.nm)]}
+        groups = dict(arrays.record_groups(),
+                      controller=[n for n, _ in self.controller.record_layout(self.model.ns, self.model.nm)])
         want = {n for g in record for n in groups[g]}
         for name, o, shape in self._layout:
             if name in want:

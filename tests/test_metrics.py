@@ -63,3 +63,17 @@ def test_so2_index_and_angle():
     idx = metrics.so2_index(C)
     assert idx[0] < 1e-12 and idx[2] < 1e-12 and idx[1] > 0.5
     assert np.allclose(metrics.rotation_angle(C)[0], [a, 0.0, 0.0])
+
+
+def test_rotation_matrices_match_the_reference_and_are_rotations():
+    import numpy as np
+
+    from reference_dynamics import quat_to_rot
+    from taichi_so.metrics import rotation_matrices
+
+    q = np.random.default_rng(0).normal(size=(5, 3, 4))
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    R = rotation_matrices(q)
+    assert R.shape == (5, 3, 3, 3)
+    assert np.allclose(R[2, 1], quat_to_rot(q[2, 1]), atol=1e-15)
+    assert np.allclose(np.einsum("...ji,...jk->...ik", R, R), np.eye(3), atol=1e-12)
