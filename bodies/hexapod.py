@@ -176,35 +176,39 @@ def _left_parts(p):
     levels[0].append(dict(name="whisker1", parent=None, anchor=np.array([S / 2 + rw, W / 4, H / 5]),
                           rot=_ry(-ws) @ _rz(ws), axis=np.array([0.0, 0.0, 1.0]), mass=legmass / 10,
                           com=np.array([Lw / 2, 0.0, 0.0]), inertia=capsule_inertia(legmass / 10, rw, Lw, axis=0),
-                          limit=(-wl, wl), spring=(ks[0], ks[0] * p["whisker_damping"], 0.0), contacts=[]))
+                          limit=(-wl, wl), spring=(ks[0], ks[0] * p["whisker_damping"], 0.0), contacts=[],
+                          capsule=(np.array([Lw, 0.0, 0.0]), rw)))
     rot2 = _ry(ws) @ _rz(ws)
     axis2 = rot2.T @ np.array([np.sin(2 * ws), np.cos(2 * ws), 0.0])   # nearly lateral (section 6.2)
     levels[1].append(dict(name="whisker2", parent="whisker1", anchor=np.array([Lw, 0.0, 0.0]), rot=rot2,
                           axis=_unit(axis2), mass=legmass / 10, com=np.array([Lw / 2, 0.0, 0.0]),
                           inertia=capsule_inertia(legmass / 10, rw / 2, Lw, axis=0), limit=(-wl, wl),
                           spring=(ks[1], ks[1] * p["whisker_damping"], 0.0),
-                          contacts=[(np.array([Lw, 0.0, 0.0]), rw / 2)]))
+                          contacts=[(np.array([Lw, 0.0, 0.0]), rw / 2)], capsule=(np.array([Lw, 0.0, 0.0]), rw / 2)))
     hl, hh, kl, tl = (p["coxa_limit_v"] * f, p["coxa_limit_h"] * f, p["tebia_limit"] * f, p["tarsus_limit"] * f)
     for pair, k, turn in (("f", 2, -1.0), ("m", 1, 0.0), ("h", 0, 1.0)):
         leg = pair + "l"
         x = S * (-1.0 / 2.2 + k * p["leg_spacing"])
         levels[0].append(dict(name="hip1_" + leg, parent=None, anchor=np.array([x, W / 2, -H / 3]),
                               rot=_rz(turn * sp), axis=np.array([1.0, 0.0, 0.0]), mass=0.0,
-                              com=np.zeros(3), inertia=np.zeros((3, 3)), limit=(-hl, hl), spring=None, contacts=[]))
+                              com=np.zeros(3), inertia=np.zeros((3, 3)), limit=(-hl, hl), spring=None, contacts=[],
+                              capsule=None))
         levels[1].append(dict(name="coxa_" + leg, parent="hip1_" + leg, anchor=np.zeros(3), rot=np.eye(3),
                               axis=np.array([0.0, 0.0, 1.0]), mass=legmass, com=np.array([0.0, Lc / 2, 0.0]),
                               inertia=capsule_inertia(legmass, rc, Lc, axis=1), limit=(-hh, hh), spring=None,
-                              contacts=[(np.zeros(3), rc), (np.array([0.0, Lc, 0.0]), rc)]))
+                              contacts=[(np.zeros(3), rc), (np.array([0.0, Lc, 0.0]), rc)],
+                              capsule=(np.array([0.0, Lc, 0.0]), rc)))
         levels[2].append(dict(name="tibia_" + leg, parent="coxa_" + leg, anchor=np.array([0.0, Lc, 0.0]),
                               rot=_rx(-p["tibia_bend"]), axis=np.array([1.0, 0.0, 0.0]), mass=legmass,
                               com=np.array([0.0, Lt / 2, 0.0]), inertia=capsule_inertia(legmass, rt, Lt, axis=1),
-                              limit=(-kl, kl), spring=None, contacts=[(np.array([0.0, Lt, 0.0]), rt)]))
+                              limit=(-kl, kl), spring=None, contacts=[(np.array([0.0, Lt, 0.0]), rt)],
+                              capsule=(np.array([0.0, Lt, 0.0]), rt)))
         rot_t = _rx(p["tarsus_bend"]) @ _rz(turn * sp)      # outward, then toward the back (hind) / front
         levels[3].append(dict(name="tarsus_" + leg, parent="tibia_" + leg, anchor=np.array([0.0, Lt, 0.0]),
                               rot=rot_t, axis=_unit(rot_t.T @ np.array([1.0, 0.0, 0.0])), mass=legmass / 10,
                               com=np.array([0.0, Ls / 2, 0.0]), inertia=capsule_inertia(legmass / 10, rs, Ls, axis=1),
                               limit=(-tl, tl), spring=(p["tarsus_stiffness"], p["tarsus_damping"], 0.0),
-                              contacts=[(np.array([0.0, Ls, 0.0]), rs)]))
+                              contacts=[(np.array([0.0, Ls, 0.0]), rs)], capsule=(np.array([0.0, Ls, 0.0]), rs)))
     return levels
 
 
@@ -220,6 +224,7 @@ def _mirrored(seg):
     r["com"] = M * seg["com"]
     r["inertia"] = MM * seg["inertia"]
     r["contacts"] = [(M * c, rad) for c, rad in seg["contacts"]]
+    r["capsule"] = None if seg["capsule"] is None else (M * seg["capsule"][0], seg["capsule"][1])
     return r
 
 
@@ -266,7 +271,9 @@ def build(p, b):
     b.box_contact("trunk", (S, W, H), mat)
     for s in segs:
         for c, rad in s["contacts"]:
-            b.sphere_contact(s["name"], c, rad, mat)
+            b.sphere_contact(s["name"], c, rad, mat, visual=False)
+        if s["capsule"] is not None:           # drawn from the joint to the segment's far end
+            b.visual_capsule(s["name"], (0.0, 0.0, 0.0), *s["capsule"])
     legs = [pair + side for pair in PAIRS for side in SIDES]
     v, h = p["coxa_limit_v"], p["coxa_limit_h"]
     for joint, lim in (("hip1", v), ("coxa", h)):

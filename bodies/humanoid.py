@@ -150,15 +150,17 @@ def _wI(I):
 
 class _Part:
     """One rigid body at the start pose in world coordinates: mass, centre, inertia about the
-    centre (world axes), contact spheres (world centre, radius)."""
+    centre (world axes), contact spheres (world centre, radius) and the visual shapes
+    (kind, a, b, radius) in world coordinates (BodyBuilder.visual_*)."""
 
-    def __init__(self, mass, center, inertia, contacts=()):
+    def __init__(self, mass, center, inertia, contacts=(), shapes=()):
         self.mass, self.center, self.inertia = float(mass), np.asarray(center, float), np.asarray(inertia, float)
-        self.contacts = list(contacts)
+        self.contacts, self.shapes = list(contacts), list(shapes)
 
     def mirrored(self):
         Mm = np.outer(_M, _M)
-        return _Part(self.mass, _M * self.center, Mm * self.inertia, [(_M * c, r) for c, r in self.contacts])
+        shapes = [(k, _M * a, b if k == "box" else _M * b, r) for k, a, b, r in self.shapes]
+        return _Part(self.mass, _M * self.center, Mm * self.inertia, [(_M * c, r) for c, r in self.contacts], shapes)
 
 
 def _merge(a, b):
@@ -169,7 +171,7 @@ def _merge(a, b):
     for p in (a, b):
         d = p.center - c
         inertia = inertia + p.inertia + p.mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
-    return _Part(m, c, inertia, a.contacts + b.contacts)
+    return _Part(m, c, inertia, a.contacts + b.contacts, a.shapes + b.shapes)
 
 
 def _box(mass, size_local, center_local, t, corners=True):
@@ -181,7 +183,7 @@ def _box(mass, size_local, center_local, t, corners=True):
             for sx in (1, -1):
                 for sy in (1, -1):
                     contacts.append((center + h * (sx, sy, sz), 0.0))
-    return _Part(mass, center, box_inertia(mass, *size), contacts)
+    return _Part(mass, center, box_inertia(mass, *size), contacts, [("box", center, size, 0.0)])
 
 
 def _capsule(mass, r, length, center_local, axis_local, t, tilt=0.0, ends=True):
@@ -192,12 +194,14 @@ def _capsule(mass, r, length, center_local, axis_local, t, tilt=0.0, ends=True):
     I = Rz @ I @ Rz.T
     d = Rz[:, axis_local]
     center = _w(center_local) + t
-    contacts = [(center + _w(d) * length / 2, r), (center - _w(d) * length / 2, r)] if ends else []
-    return _Part(mass, center, _wI(I), contacts)
+    ends_w = (center + _w(d) * length / 2, center - _w(d) * length / 2)
+    contacts = [(ends_w[0], r), (ends_w[1], r)] if ends else []
+    return _Part(mass, center, _wI(I), contacts, [("capsule", ends_w[0], ends_w[1], r)])
 
 
 def _sphere(mass, r, center_local, t):
-    return _Part(mass, _w(center_local) + t, sphere_inertia(mass, r), [(_w(center_local) + t, r)])
+    c = _w(center_local) + t
+    return _Part(mass, c, sphere_inertia(mass, r), [(c, r)], [("sphere", c, np.zeros(3), r)])
 
 
 def _parts(p, t):
@@ -346,7 +350,14 @@ def build(p, b):
         part = parts.get(name)
         if part is not None:
             for c, r in part.contacts:
-                b.sphere_contact(name, c - origin[name], r, mat)
+                b.sphere_contact(name, c - origin[name], r, mat, visual=False)
+            for kind, a, size_or_b, r in part.shapes:
+                if kind == "box":
+                    b.visual_box(name, size_or_b, a - origin[name])
+                elif kind == "capsule":
+                    b.visual_capsule(name, a - origin[name], size_or_b - origin[name], r)
+                else:
+                    b.visual_sphere(name, a - origin[name], r)
     dof_seg = {seg[n][7]: n for n in seg}
     for m in motor_order(side_bend):
         parent, k, anchor, lo, hi, P, d, dof = seg[dof_seg[m]]

@@ -20,7 +20,8 @@ from .errors import BodyError
 
 from .enums import (ACT_NONE, ACT_POSITION, ACT_SERVO_VEL, ACT_VELOCITY, JOINT_KINDS,  # noqa: F401 (B.* names)
                     JOINT_PRISMATIC, JOINT_REVOLUTE, SENSOR_BODY_ANGVEL, SENSOR_BODY_LINVEL,
-                    SENSOR_BODY_LINVEL_WORLD, SENSOR_JOINT_ANGLE, SENSOR_JOINT_RATE, SENSOR_KINDS, SENSOR_MAP)
+                    SENSOR_BODY_LINVEL_WORLD, SENSOR_JOINT_ANGLE, SENSOR_JOINT_RATE, SENSOR_KINDS, SENSOR_MAP,
+                    SHAPE_BOX, SHAPE_CAPSULE, SHAPE_SPHERE)
 
 
 @dataclass
@@ -106,6 +107,7 @@ class BodySpec:
     motor_names: list = field(default_factory=list)
     reward: dict | None = None                       # a sensor-like channel the controllers may use
     map_world: dict | None = None                    # x' = gain*y + noise instead of rigid bodies
+    shapes: list = field(default_factory=list)       # (kind, segment, a, b, radius): what the renderer draws
 
 
 def _vec(x, n, what):
@@ -178,15 +180,20 @@ class BodyBuilder:
                           (0.0, 0.0, 0.0) if spring is None else tuple(float(v) for v in spring)))
 
     # -- contacts, ropes ---------------------------------------------------------------
-    def sphere_contact(self, segment, center, radius, material: Material):
+    def sphere_contact(self, segment, center, radius, material: Material, visual=True):
+        """A contact sphere; drawn as a sphere unless `visual` is False (the caller draws the
+        part as a capsule or box instead)."""
         if radius < 0:
             raise BodyError(f"{self.source}: contact on '{segment}': radius must be >= 0, got {radius}")
         self.spec.contacts.append((self._seg(segment), _vec(center, 3, f"{segment}.contact"), float(radius), material))
+        if visual:
+            self.visual_sphere(segment, center, radius)
 
     def capsule_contact(self, segment, p0, p1, radius, material: Material):
         """A capsule against the plane is exact with its two end spheres."""
-        self.sphere_contact(segment, p0, radius, material)
-        self.sphere_contact(segment, p1, radius, material)
+        self.sphere_contact(segment, p0, radius, material, visual=False)
+        self.sphere_contact(segment, p1, radius, material, visual=False)
+        self.visual_capsule(segment, p0, p1, radius)
 
     def box_contact(self, segment, size, material: Material, center=(0, 0, 0)):
         """The 8 corners of a box, ordered by the signs of (x, y, z) so that any axis mirror
@@ -196,7 +203,29 @@ class BodyBuilder:
         for sz in (1, -1):
             for sx in (1, -1):
                 for sy in (1, -1):
-                    self.sphere_contact(segment, c + h * (sx, sy, sz), 0.0, material)
+                    self.sphere_contact(segment, c + h * (sx, sy, sz), 0.0, material, visual=False)
+        self.visual_box(segment, size, center)
+
+    # -- visual geometry (drawn by taichi_so/render.py and the viewer; no physics) ------
+    def visual_sphere(self, segment, center, radius):
+        self._shape(SHAPE_SPHERE, segment, center, (0.0, 0.0, 0.0), radius)
+
+    def visual_capsule(self, segment, p0, p1, radius):
+        """A capsule from p0 to p1 (segment frame) of radius `radius`."""
+        self._shape(SHAPE_CAPSULE, segment, p0, p1, radius)
+
+    def visual_box(self, segment, size, center=(0, 0, 0)):
+        """A box of edge lengths `size` along the segment's axes, centred at `center`."""
+        size = _vec(size, 3, f"{segment}.box size")
+        if np.any(size < 0):
+            raise BodyError(f"{self.source}: box on '{segment}': size must be >= 0, got {tuple(size)}")
+        self._shape(SHAPE_BOX, segment, center, size / 2, 0.0)
+
+    def _shape(self, kind, segment, a, b, radius):
+        if radius < 0:
+            raise BodyError(f"{self.source}: shape on '{segment}': radius must be >= 0, got {radius}")
+        self.spec.shapes.append((kind, self._seg(segment), _vec(a, 3, f"{segment}.shape"),
+                                 _vec(b, 3, f"{segment}.shape"), float(radius)))
 
     def rope(self, segment, point, anchor, k, c=0.0, rest=0.0, dims=(1, 1, 1)):
         """Elastic rope from world `anchor` to `point` (segment frame); tension only;

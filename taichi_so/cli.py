@@ -6,7 +6,8 @@
     taichi-so run twowheeled --from runs/long/final_state.npz --seconds 60 --out runs/replay
     taichi-so sweep twowheeled --grid wheel_size=1.0:1.2:21 --seeds 16 --out runs/wheels
     taichi-so figure --list | taichi-so figure NAME [--smoke]
-    taichi-so animate runs/long/run.npz            # GIF (or .mp4 with --out x.mp4) of the run
+    taichi-so animate runs/long/run.npz --out x.mp4 [--camera follow|fixed|top] [--panel] [--grid 4x4]
+    taichi-so view runs/long/run.npz               # one self-contained HTML file: orbit, play, scrub
     taichi-so bodies | controllers | params BODY [--controller NAME]
 
 Every bad argument is reported in one line naming it.
@@ -66,6 +67,20 @@ class Progress:
         end = "\r" if self.tty and done < total else "\n"
         if self.tty or done == total:
             self.stream.write(f"  [{bar:<30}] {done}/{total} steps  {rate:,.0f} steps/s  real-time x{rtf:,.0f} per env{end}")
+            self.stream.flush()
+
+
+class FrameProgress:
+    """Frames written so far and the render rate, on one line (updated in place on a terminal)."""
+
+    def __init__(self, stream=sys.stderr):
+        self.stream, self.t0, self.tty = stream, time.perf_counter(), stream.isatty()
+
+    def __call__(self, done, total):
+        rate = done / max(time.perf_counter() - self.t0, 1e-9)
+        end = "\r" if self.tty and done < total else "\n"
+        if self.tty or done == total:
+            self.stream.write(f"  {done}/{total} frames  {rate:,.1f} frames/s{end}")
             self.stream.flush()
 
 
@@ -230,10 +245,21 @@ def cmd_figure(args):
 
 def cmd_animate(args):
     from . import init
-    from .plots import animate_log
+    from .video import parse_grid, parse_size, write_video
 
+    size, grid = parse_size(args.size), parse_grid(args.grid) if args.grid else None
     init(threads=args.threads)
-    path = animate_log(args.log, args.out, frames=args.frames, env=args.env)
+    path = write_video(args.log, args.out, camera=args.camera, env=args.env, grid=grid, fps=args.fps, size=size,
+                       seconds=args.seconds, start=args.start, panel=args.panel, trail=not args.no_trail,
+                       frames=args.frames, progress=FrameProgress())
+    print(f"taichi-so: wrote {path}", file=sys.stderr)
+    return 0
+
+
+def cmd_view(args):
+    from .viewer import write_html
+
+    path = write_html(args.log, args.out, env=args.env, fps=args.fps, seconds=args.seconds)
     print(f"taichi-so: wrote {path}", file=sys.stderr)
     return 0
 
@@ -277,6 +303,16 @@ def non_negative_float(text):
         raise argparse.ArgumentTypeError(f"expected a number >= 0, got '{text}'") from None
     if not v >= 0:
         raise argparse.ArgumentTypeError(f"expected a number >= 0, got '{text}'")
+    return v
+
+
+def positive_float(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got '{text}'") from None
+    if not 0 < v < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got '{text}'")
     return v
 
 
@@ -335,13 +371,30 @@ def build_parser():
 
     fg.set_defaults(func=cmd_figure)
     p.figure_parser = fg
-    an = sub.add_parser("animate", help="write a GIF (or MP4) of a run log: 3-D body and its trace")
-    an.add_argument("log", help="a run.npz written by taichi-so run")
-    an.add_argument("--out", help="output file (default: next to the log, .gif; .mp4 needs ffmpeg)")
-    an.add_argument("--frames", type=positive_int, default=100)
-    an.add_argument("--env", type=int, default=0)
+    an = sub.add_parser("animate", help="write an MP4 or GIF of a run log: the shaded bodies, their path, the brain",
+                        description="Ray-cast video of a run log (headless, CPU or GPU). MP4 (H.264) needs the "
+                                    "imageio-ffmpeg package (pip install 'taichi-so[video]'); GIF needs nothing.")
+    an.add_argument("log", help="a run.npz written by taichi-so run (records 'base' and 'joints')")
+    an.add_argument("--out", help="output .mp4 or .gif (default: next to the log, .mp4)")
+    an.add_argument("--camera", default="follow", help="follow (default), fixed or top")
+    an.add_argument("--env", type=int, default=0, help="the env to draw (with --grid: the first tile)")
+    an.add_argument("--grid", metavar="CxR", help="tile C x R envs (env, env+1, ...) labelled by their parameters")
+    an.add_argument("--panel", action="store_true", help="draw C, h and the sensor/motor traces under the view")
+    an.add_argument("--fps", type=positive_float, default=30.0, help="frames per second of simulated time (30)")
+    an.add_argument("--size", default="640x480", help="WxH in pixels, even numbers (640x480)")
+    an.add_argument("--seconds", type=positive_float, help="simulated seconds to draw (default: all)")
+    an.add_argument("--start", type=non_negative_float, help="simulated time to start at (default: the start)")
+    an.add_argument("--frames", type=positive_int, help="stop after this many frames (a quick preview)")
+    an.add_argument("--no-trail", action="store_true", help="do not draw the base path on the ground")
     an.add_argument("--threads", type=positive_int, default=None)
     an.set_defaults(func=cmd_animate)
+    vw = sub.add_parser("view", help="write an interactive HTML viewer of a run log (no server, no network)")
+    vw.add_argument("log", help="a run.npz written by taichi-so run (records 'base' and 'joints')")
+    vw.add_argument("--out", help="output .html (default: next to the log)")
+    vw.add_argument("--env", type=int, default=0)
+    vw.add_argument("--fps", type=positive_float, default=30.0, help="frames per second of simulated time (30)")
+    vw.add_argument("--seconds", type=positive_float, help="simulated seconds to include (default: all)")
+    vw.set_defaults(func=cmd_view)
     for name in ("bodies", "controllers"):
         sub.add_parser(name, help=f"list the {name}").set_defaults(func=cmd_list)
     pp = sub.add_parser("params", help="list a body's, the run's and a controller's parameters")

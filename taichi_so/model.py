@@ -82,6 +82,8 @@ class Model:
     arrays: dict = field(default_factory=dict)
     mirrors: dict = field(default_factory=dict)
     mirror_errors: dict = field(default_factory=dict)
+    # visual geometry, host-only (not uploaded): kind, seg (S,), a, b (E, S, 3), radius (E, S)
+    shapes: dict = field(default_factory=dict)
 
     @property
     def nb(self):
@@ -142,7 +144,16 @@ def _topology(spec: B.BodySpec):
             tuple(spec.motors), tuple((d["kind"], d["segment"]) for d in spec.sensors),
             tuple(r["segment"] for r in spec.ropes), spec.floating, tuple(spec.sensor_names),
             tuple(spec.motor_names), None if spec.reward is None else (spec.reward["kind"], spec.reward["segment"]),
-            None if spec.map_world is None else spec.map_world["n"])
+            None if spec.map_world is None else spec.map_world["n"], tuple(sh[:2] for sh in spec.shapes))
+
+
+def _shapes(specs):
+    """The visual shapes of every env (kinds and segments shared: they are part of the topology)."""
+    sh = specs[0].shapes
+    return dict(kind=np.array([k for k, *_ in sh], np.int32), seg=np.array([g for _, g, *_ in sh], np.int32),
+                a=np.array([[x[2] for x in s.shapes] for s in specs]).reshape(len(specs), len(sh), 3),
+                b=np.array([[x[3] for x in s.shapes] for s in specs]).reshape(len(specs), len(sh), 3),
+                radius=np.array([[x[4] for x in s.shapes] for s in specs]).reshape(len(specs), len(sh)))
 
 
 def _ranges(owner, nb):
@@ -153,6 +164,19 @@ def _ranges(owner, nb):
         count[b] = len(idx)
         start[b] = idx[0] if len(idx) else 0
     return start, count
+
+
+def build_model(body, params: dict, envs: int) -> Model:
+    """The Model of `envs` robots of `body` (a body module or object) for resolved parameters
+    (name -> (envs,) array, as params.resolve gives them): one description per env, compiled."""
+    source = f"body '{body.NAME}'"
+    specs = []
+    for e in range(envs):
+        b = B.BodyBuilder(body.NAME, source)
+        body.build({k: float(params[k][e]) for k in body.PARAMS}, b)
+        specs.append(b.spec)
+    ground = {k: params["ground_" + k] for k in ("hardness", "elasticity", "roughness", "slip")}
+    return compile_model(body.NAME, specs, source, ground)
 
 
 def compile_model(name: str, specs: list[B.BodySpec], source: str, ground: dict) -> Model:
@@ -249,7 +273,7 @@ def compile_model(name: str, specs: list[B.BodySpec], source: str, ground: dict)
         sensor_seg=np.array([d["segment"] for d in s0.sensors], np.int32),
         rope_seg=np.array([r["segment"] for r in s0.ropes], np.int32),
         map_n=mw["n"] if mw else 0, reward_kind=rw["kind"] if rw else -1, reward_seg=rw["segment"] if rw else 0,
-        arrays=A)
+        arrays=A, shapes=_shapes(specs))
     for plane, pairs in s0.mirrors.items():
         try:
             model.mirrors[plane] = _mirror_map(model, plane, pairs, contact_body, source)

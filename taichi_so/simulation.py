@@ -26,10 +26,9 @@ import numpy as np
 from . import controllers as ctl
 from . import runtime, transfer
 from . import arrays
-from .builder import BodyBuilder
 from .errors import ParamError, SnapshotError
 from .logs import atomic_savez, read_npz
-from .model import MIRROR_DIAG, compile_model
+from .model import MIRROR_DIAG, build_model
 from .params import RUN_PARAMS, resolve
 
 DEFAULT_RECORD = ("base", "sensors", "motors", "controller")
@@ -78,13 +77,7 @@ class Simulation:
         seeds = env_seeds(seed, self.envs)
 
         source = f"body '{self.body.NAME}'"
-        specs = []
-        for e in range(self.envs):
-            b = BodyBuilder(self.body.NAME, source)
-            self.body.build({k: float(self.params[k][e]) for k in self.body.PARAMS}, b)
-            specs.append(b.spec)
-        ground = {k: self.params["ground_" + k] for k in ("hardness", "elasticity", "roughness", "slip")}
-        self.model = m = compile_model(self.body.NAME, specs, source, ground)
+        self.model = m = build_model(self.body, self.params, self.envs)
         arrays.check_model(m, source)
         self.controller.bind(m)
         self.dt = float(self.params["dt"][0])
