@@ -63,6 +63,13 @@ def write_text(path, text):
     os.replace(path + ".tmp", path)
 
 
+def atomic_image(img, path):
+    """Save a PIL image to path atomically (the format from the extension)."""
+    tmp = path + ".tmp" + os.path.splitext(path)[1]
+    img.save(tmp)
+    os.replace(tmp, path)
+
+
 def write_json(path, result):
     write_text(path, json.dumps(result, indent=1, default=jsonable))
 

@@ -1,5 +1,6 @@
 """Videos of the HUMANOID and HEXAPOD experiments (the paper's videos S1, S4-S8 and S10): one seed
-per claimed behaviour, re-simulated alone and drawn by `taichi-so animate`.
+per claimed behaviour, re-simulated alone and drawn by `taichi-so animate` (the ray-cast renderer,
+with the controller's C, h and the sensor and motor traces under the body).
 
 Each video names a figure, one of its claims and the condition it was judged in. The seed is the
 first one in which the claim held, read from the figure's JSON in --figures (each claim lists
@@ -12,7 +13,7 @@ The last CLIP_S seconds of every phase are recorded at FPS frames per second and
 
     taichi-so figure videos [--smoke] [--only S8 ...] [--figures DIR] [--out DIR]
 
-Writes DIR/<video>_<figure>.gif (the run logs beside them) and DIR/videos.json: per video the
+Writes DIR/<video>_<figure>.mp4 (--format gif: .gif; the run logs beside them) and DIR/videos.json: per video the
 figure, claim, seed, whether the claim holds in it, and the wall times.
 """
 from __future__ import annotations
@@ -130,7 +131,8 @@ def run(v, seed_index, out_dir, name, seconds=None, clip=CLIP_S):
         every = max(1, int(round(1.0 / (FPS * sim.dt))))
         total, shown = int(round(sec / sim.dt)), int(round(min(clip, sec) / sim.dt)) // every * every
         sim.run(steps=total - shown, record=())
-        parts.append(sim.run(steps=shown, record=("base", "joints"), record_every=every))
+        parts.append(sim.run(steps=shown, record=("base", "joints", "sensors", "motors", "controller"),
+                             record_every=every))
     series = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     log = os.path.join(out_dir, name + ".npz")
     from taichi_so.logs import write_log
@@ -139,11 +141,12 @@ def run(v, seed_index, out_dir, name, seconds=None, clip=CLIP_S):
 
 
 def main(argv=None):
-    from taichi_so.plots import animate_log
+    from taichi_so.video import write_video
 
     ap = _cli.parser(__doc__, out=os.path.join(_cli.OUT, "videos"), smoke=f"S1 only, {SMOKE['seconds']:g} s per phase, for the tests")
     ap.add_argument("--only", nargs="+", choices=sorted(VIDEOS), help="these videos (default all)")
     ap.add_argument("--figures", default=os.path.join("figures", "out"), help="where the figure JSONs are")
+    ap.add_argument("--format", choices=("mp4", "gif"), default="mp4", help="video format (default mp4)")
     args = ap.parse_args(argv)
     names = args.only or (["S1"] if args.smoke else list(VIDEOS))
     os.makedirs(args.out, exist_ok=True)
@@ -155,7 +158,8 @@ def main(argv=None):
         seconds, clip = (SMOKE["seconds"], SMOKE["clip"]) if args.smoke else (None, CLIP_S)
         log, sim_wall, diverged = run(v, s, args.out, name, seconds, clip)
         t0 = time.time()
-        gif = animate_log(log, os.path.join(args.out, name + ".gif"), frames=10 ** 6)     # every recorded frame
+        gif = write_video(log, os.path.join(args.out, f"{name}.{args.format}"), fps=FPS, every_record=True,
+                          panel=True)
         index[key] = dict(figure=v.figure, claim=v.claim, what=v.what, body=v.body, controller=v.controller,
                           params=v.params, phases=v.phases, seed_index=s, env_seed=int(ts.env_seeds(SEED, SEEDS)[s]),
                           holds=holds, note=note, log=log, video=gif, simulate_wall_s=sim_wall,

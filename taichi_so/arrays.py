@@ -21,6 +21,8 @@ ARRAYS rows: (group, name, dtype, shape, source).
 A controller's own arrays are declared the same way, in its kernel's table (kernels/learning.py
 ARRAYS, PIMAX_ARRAYS, HOMEOKINESIS_ARRAYS; kernels/dep.py ARRAYS; LinearKernel.ARRAYS) and
 allocated from it by kernels/matvec.allocate.
+Model.shapes (the visual geometry of taichi_so/scene.py) is host-only: no kernel reads it, so
+it is not in these tables.
 The record row of one env and slot: RECORD_BASE's channels, then the controller's
 (Controller.record_layout); record_offsets() gives the offsets that both the kernel's record
 writer and Simulation's reader use.

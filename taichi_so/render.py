@@ -3,7 +3,7 @@ of the ray caster (kernels/raycast.py), which runs headless on whatever arch tai
 chose.
 
 Cameras (`CAMERAS`):
-  follow  looks at the body from behind-left and above, following it (smoothed over 1 s)
+  follow  looks at the body from behind-left and above, following its centre (averaged over 1 s)
   fixed   one pose for the whole video, framing the whole base path and the body
   top     straight down over the whole base path (the TWOWHEELED patterns are paths)
 `frames(scene, ...)` yields (F, H, W, 3) uint8 batches for one env or a grid of envs.
@@ -34,14 +34,15 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0), fov_y=FOV_Y):
 
 
 def _smooth(x, n):
-    """Causal exponential smoothing along axis 0 over ~n frames."""
-    if n <= 1:
+    """Centred moving average along axis 0 over ~n frames (shorter at the ends): the camera
+    keeps the body in the middle of the picture without lagging behind it."""
+    if n <= 1 or len(x) < 2:
         return x
-    out, a = np.empty_like(x), 1.0 / n
-    out[0] = x[0]
-    for k in range(1, len(x)):
-        out[k] = out[k - 1] + a * (x[k] - out[k - 1])
-    return out
+    h = n // 2
+    c = np.concatenate([np.zeros((1,) + x.shape[1:]), np.cumsum(x, axis=0)])
+    k = np.arange(len(x))
+    lo, hi = np.maximum(0, k - h), np.minimum(len(x), k + h + 1)
+    return (c[hi] - c[lo]) / (hi - lo)[:, None]
 
 
 def camera_path(scene, i, mode="follow", aspect=4 / 3, azimuth=-125.0, elevation=22.0, distance=None):

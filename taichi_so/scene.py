@@ -122,7 +122,10 @@ class Scene:
     base path, its label; the times of the frames; the controller's C, h and the traces x, y
     where the log recorded them."""
 
-    def __init__(self, log, envs=(0,), fps=30.0, seconds=None, start=None):
+    def __init__(self, log, envs=(0,), fps=30.0, seconds=None, start=None, every_record=False):
+        """Frames every 1/fps s of simulated time from `start` for `seconds` (default: the whole
+        log), each showing the latest record at or before it; or, with every_record, one frame
+        per record (logs with gaps in time, such as clips of several phases)."""
         from . import bodies
         from .logs import read_log
         from .model import build_model
@@ -143,9 +146,13 @@ class Scene:
         t0, t1 = float(time[0]), float(time[-1])
         lo = t0 if start is None else max(t0, float(start))
         hi = t1 if seconds is None else min(t1, lo + float(seconds))
-        n = max(1, int(np.floor((hi - lo) * fps + 1e-9)) + 1)
-        self.times = lo + np.arange(n) / fps
-        self.index = np.clip(np.searchsorted(time, self.times - 1e-9), 0, len(time) - 1)
+        if every_record:
+            self.index = np.flatnonzero((time >= lo - 1e-9) & (time <= hi + 1e-9))
+            self.times = time[self.index]
+        else:
+            n = max(1, int(np.floor((hi - lo) * fps + 1e-9)) + 1)
+            self.times = lo + np.arange(n) / fps
+            self.index = np.clip(np.searchsorted(time, self.times + 1e-9, side="right") - 1, 0, len(time) - 1)
         self.time_all = time
         known = {**self.body.PARAMS, **RUN_PARAMS}
         sel = {k: np.asarray(v)[self.envs] for k, v in params.items() if k in known}

@@ -183,9 +183,10 @@ class Panel:
 
 
 def write_video(log, out=None, camera="follow", env=0, grid=None, fps=30.0, size=(640, 480), seconds=None,
-                start=None, panel=False, trail=True, frames=None, progress=None):
+                start=None, panel=False, trail=True, frames=None, every_record=False, progress=None):
     """Write a video of run log `log` to `out` (.mp4 or .gif; default: the log's name, .mp4)
-    and return its path. `grid` = (columns, rows) tiles envs env, env+1, ... with their labels."""
+    and return its path. `grid` = (columns, rows) tiles envs env, env+1, ... with their labels;
+    every_record draws each record once (played at fps) instead of sampling the time at fps."""
     from PIL import Image, ImageDraw
 
     from .render import CAMERAS, Renderer, camera_path
@@ -213,7 +214,7 @@ def write_video(log, out=None, camera="follow", env=0, grid=None, fps=30.0, size
     if env < 0 or envs[-1] >= n_env:
         what = f"grid: {nx}x{ny} needs envs {env}..{envs[-1]}" if grid else f"env: env {env} is not in the log"
         raise ParamError(f"{what}; the log has {n_env} envs (0..{n_env - 1})")
-    scene = Scene(log, envs=envs, fps=fps, seconds=seconds, start=start)
+    scene = Scene(log, envs=envs, fps=fps, seconds=seconds, start=start, every_record=every_record)
     n = len(scene.times) if frames is None else min(frames, len(scene.times))
     renderer = Renderer(scene, trail=trail)
     cams = [camera_path(scene, i, camera, aspect=tw / th) for i in range(len(envs))]

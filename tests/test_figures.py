@@ -375,8 +375,7 @@ def test_videos_smoke(tmp_path):
     """S1 in three 3 s phases, the last second of each drawn at 10 fps: 30 frames of the hung,
     standing and re-hung Braitenberg man; without a figure JSON the first seed is shown and
     the index says so."""
-    import numpy as np
-    from PIL import Image
+    import imageio_ffmpeg
 
     from taichi_so.figures import videos
     from taichi_so.logs import read_log
@@ -384,8 +383,7 @@ def test_videos_smoke(tmp_path):
     index = videos.main(["--smoke", "--out", str(tmp_path), "--figures", str(tmp_path)])
     v = index["S1"]
     assert v["seed_index"] == 0 and v["holds"] is None and "first seed" in v["note"]
-    with Image.open(v["video"]) as im:
-        assert im.n_frames == 30
+    assert v["video"].endswith(".mp4") and sum(1 for _ in imageio_ffmpeg.read_frames(v["video"])) - 1 == 30
     series, _, cfg = read_log(v["log"])
     z = series["base_pos"][:, 0, 2]
     assert cfg["claim"] == "rmp" and series["time"].shape == (30,) and 0.5 < z.min() <= z.max() < 2.0
