@@ -7,6 +7,7 @@ import taichi as ti
 
 from . import rng
 from .sensors import sense
+from .spatial import non_finite
 
 NOISE_CHANNEL = 1000003     # RNG channel offset of the map's noise
 
@@ -16,6 +17,13 @@ class MapWorld:
     def __init__(self, fields, controller, n: int):
         self.ctrl = controller
         self.n, self.ns = int(n), fields.ns
+
+    @ti.func
+    def diverged(self, e, s: ti.template()):
+        bad = False
+        for i in range(self.n):
+            bad = bad or non_finite(s.world_x[e, i])
+        return bad
 
     @ti.func
     def control_step(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), dt, n_sub,

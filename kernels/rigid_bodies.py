@@ -4,7 +4,8 @@ Substep 0: forward kinematics -> sensors and reward -> controller -> motor targe
 substep: forward kinematics (kept from the last substep where the momentum projection already
 computed it for the current state), external forces, joint torques, ABA, integration.
 The plant hook (shared with kernels/map_world.py): control_step(e, m, s, io, w, dt, n_sub,
-fresh) -> fresh, where fresh = 1 says Scratch holds the kinematics of the current state.
+fresh) -> fresh, where fresh = 1 says Scratch holds the kinematics of the current state; and
+diverged(e, s): the plant's state is not finite.
 """
 import taichi as ti
 
@@ -16,6 +17,7 @@ from .integrate import integrate
 from .kinematics import forward_kinematics, velocities
 from .momentum import about_com, system_totals
 from .sensors import sense, sense_reward
+from .spatial import non_finite
 
 
 @ti.data_oriented
@@ -45,6 +47,19 @@ class RigidBodies:
             articulated_body(m, w, e, nb, self.floating)
             kept = self.integrate_step(e, m, s, w, h)
         return kept
+
+    @ti.func
+    def diverged(self, e, s: ti.template()):
+        bad = False
+        for i in ti.static(range(3)):
+            bad = bad or non_finite(s.base_pos[e][i])
+        for i in ti.static(range(4)):
+            bad = bad or non_finite(s.base_quat[e][i])
+        for i in ti.static(range(6)):
+            bad = bad or non_finite(s.base_vel[e][i])
+        for b in range(self.nb):
+            bad = bad or non_finite(s.q[e, b]) or non_finite(s.qd[e, b])
+        return bad
 
     @ti.func
     def integrate_step(self, e, m: ti.template(), s: ti.template(), w: ti.template(), h):

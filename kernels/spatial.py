@@ -156,3 +156,8 @@ def tree_sum(buf: ti.template(), e, start, n):
             buf[e, start + i] = buf[e, start + i] + buf[e, start + i + s]
             i += 2 * s
         s *= 2
+
+
+@ti.func
+def non_finite(x):
+    return ti.math.isnan(x) or ti.math.isinf(x)

@@ -12,11 +12,7 @@ from .. import arrays
 from . import spatial as sp
 from .map_world import MapWorld
 from .rigid_bodies import RigidBodies
-
-
-@ti.func
-def non_finite(x):
-    return ti.math.isnan(x) or ti.math.isinf(x)
+from .spatial import non_finite
 
 
 @ti.data_oriented
@@ -38,18 +34,10 @@ class Engine:
 
     @ti.func
     def diverged(self, e, s: ti.template()):
-        bad = False
-        for i in ti.static(range(3)):
-            bad = bad or non_finite(s.base_pos[e][i])
-        for i in ti.static(range(4)):
-            bad = bad or non_finite(s.base_quat[e][i])
-        for i in ti.static(range(6)):
-            bad = bad or non_finite(s.base_vel[e][i])
-        for b in range(self.nb):
-            bad = bad or non_finite(s.q[e, b]) or non_finite(s.qd[e, b])
-        for i in range(self.map_n):
-            bad = bad or non_finite(s.world_x[e, i])
-        for i in range(self.nm):      # a diverged controller (tanh(nan)) before the clipped motors hide it
+        """The plant's state or the controller's output (tanh(nan), before the clipped motors
+        hide it) is not finite."""
+        bad = self.plant.diverged(e, s)
+        for i in range(self.nm):
             bad = bad or non_finite(self.io.y[e, i])
         return bad
 

@@ -161,3 +161,16 @@ def test_mp4_without_imageio_ffmpeg_is_one_line(log, tmp_path, capsys, monkeypat
     assert cli.main(["animate", str(log[0]), "--out", str(tmp_path / "x.mp4")]) == 2
     err = capsys.readouterr().err
     assert "pip install 'taichi-so[video]'" in err and len(err.strip().splitlines()) == 1
+
+
+def test_render_speed_benchmark_runs(tmp_path, taichi):
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "render_speed", Path(__file__).resolve().parents[1] / "benchmarks" / "render_speed.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    (row,) = bench.main(["--seconds", "0.5", "--bodies", "twowheeled", "--out", str(tmp_path)])
+    body, frames, sim_s, cast_s, mp4_s, panel_s, gif_s, mb = row
+    assert body == "twowheeled" and 12 <= frames <= 15 and 0 < cast_s < mp4_s and mb > 0   # 0.5 s at 30 fps
