@@ -80,3 +80,36 @@ class LinearKernel(TreeSums):
             for j in range(self.ns):
                 rec[e, slot, offset + i * self.ns + j] = self.C[e, i, j]
             rec[e, slot, offset + self.nm * self.ns + i] = self.h[e, i]
+
+
+@ti.data_oriented
+class ExternalKernel:
+    """y = clip(a + y_inner, -1, 1): a is written by the host between launches (an RL policy),
+    y_inner the motor output of an optional inner controller kernel acting first (else 0)."""
+
+    ARRAYS = (("action", "m", ti.f64, "io"),)
+
+    def __init__(self, ns, nm, inner=None):
+        self.ns, self.nm, self.inner = ns, nm, inner
+        self.has_inner = inner is not None
+
+    def allocate(self, f):
+        if self.inner is not None:
+            self.inner.allocate(f)
+            self.inner_arrays = self.inner.arrays
+        allocate(self, f, self.ARRAYS, dict(m=max(self.nm, 1)))
+
+    @ti.func
+    def act(self, e, step, t, io: ti.template()):
+        if ti.static(self.has_inner):
+            self.inner.act(e, step, t, io)
+        for i in range(self.nm):
+            y = self.action[e, i]
+            if ti.static(self.has_inner):
+                y = y + io.y[e, i]
+            io.y[e, i] = ti.min(1.0, ti.max(-1.0, y))
+
+    @ti.func
+    def record(self, e, rec: ti.template(), slot, offset):
+        if ti.static(self.has_inner):
+            self.inner.record(e, rec, slot, offset)

@@ -6,7 +6,7 @@ map_gain, map_noise; writes State world_x. Same hook as kernels/rigid_bodies.py.
 import taichi as ti
 
 from . import rng
-from .sensors import sense
+from .sensors import preview, sense
 from .spatial import non_finite
 
 NOISE_CHANNEL = 1000003     # RNG channel offset of the map's noise
@@ -17,6 +17,10 @@ class MapWorld:
     def __init__(self, fields, controller, n: int):
         self.ctrl = controller
         self.n, self.ns = int(n), fields.ns
+
+    @ti.func
+    def observe(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template()):
+        preview(m, s, io, w, e, self.ns)
 
     @ti.func
     def diverged(self, e, s: ti.template()):

@@ -5,7 +5,8 @@ substep: forward kinematics (kept from the last substep where the momentum proje
 computed it for the current state), external forces, joint torques, ABA, integration.
 The plant hook (shared with kernels/map_world.py): control_step(e, m, s, io, w, dt, n_sub,
 fresh) -> fresh, where fresh = 1 says Scratch holds the kinematics of the current state; and
-diverged(e, s): the plant's state is not finite.
+diverged(e, s): the plant's state is not finite; observe(e, m, s, io, w): the sensors (and
+reward) of the current state as the next control step will read them.
 """
 import taichi as ti
 
@@ -16,7 +17,7 @@ from .forces import external_forces
 from .integrate import integrate
 from .kinematics import forward_kinematics, velocities
 from .momentum import about_com, system_totals
-from .sensors import sense, sense_reward
+from .sensors import preview, sense, sense_reward
 from .spatial import non_finite
 
 
@@ -47,6 +48,13 @@ class RigidBodies:
             articulated_body(m, w, e, nb, self.floating)
             kept = self.integrate_step(e, m, s, w, h)
         return kept
+
+    @ti.func
+    def observe(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template()):
+        """io.x and io.reward of the current state, as the next control step will sense them."""
+        forward_kinematics(m, s, w, e, self.nb)
+        preview(m, s, io, w, e, self.ns)
+        sense_reward(m, s, io, w, e, self.reward_kind, self.reward_seg)
 
     @ti.func
     def diverged(self, e, s: ti.template()):

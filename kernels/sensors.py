@@ -49,19 +49,34 @@ def sense_reward(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.te
 
 
 @ti.func
+def noisy_reading(m: ti.template(), s: ti.template(), w: ti.template(), e, i, step):
+    """(x, noise state after it): sensor i with the noise of control step `step`."""
+    x = sensor_value(m, s, w, e, i)
+    nm = s.noise_m[e, i]
+    if step < m.noise_steps[e] and m.noise[e] > 0.0:
+        u = rng.uniform(s.seed[e], step, i)
+        tau = m.noise_tau[e]
+        if tau >= 1.0:
+            x += m.noise[e] * u
+        else:
+            nm = nm + ti.sqrt(tau) * m.noise[e] * u - tau * nm
+            x += nm
+    return x, nm
+
+
+@ti.func
 def sense(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), e, ns: ti.template()):
-    step = s.step[e]
-    noisy = step < m.noise_steps[e] and m.noise[e] > 0.0
+    """io.x of this control step; advances the coloured noise's state."""
     for i in range(ns):
-        x = sensor_value(m, s, w, e, i)
-        if noisy:
-            u = rng.uniform(s.seed[e], step, i)
-            tau = m.noise_tau[e]
-            if tau >= 1.0:
-                x += m.noise[e] * u
-            else:
-                nm = s.noise_m[e, i]
-                nm = nm + ti.sqrt(tau) * m.noise[e] * u - tau * nm
-                s.noise_m[e, i] = nm
-                x += nm
+        x, nm = noisy_reading(m, s, w, e, i, s.step[e])
+        s.noise_m[e, i] = nm
+        io.x[e, i] = x
+
+
+@ti.func
+def preview(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), e, ns: ti.template()):
+    """io.x as `sense` will read it at the start of the next control step, the noise state left
+    alone (that sense then writes the same bits): an observation between launches."""
+    for i in range(ns):
+        x, _ = noisy_reading(m, s, w, e, i, s.step[e])
         io.x[e, i] = x

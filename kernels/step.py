@@ -86,6 +86,15 @@ class Engine:
                 self.advance_env(e, self.m, self.s, self.io, self.w, n_ctrl, n_sub, dt, step0, record_every)
 
     @ti.kernel
+    def observe(self):
+        """io.x and io.reward of the current state as the next control step will sense them
+        (nothing of the state changes): what an RL interface returns between launches."""
+        for i in range(self.loop.iterations):
+            e = self.loop.env(i)
+            if e < self.envs:
+                self.plant.observe(e, self.m, self.s, self.io, self.w)
+
+    @ti.kernel
     def accelerations(self, h: ti.f64):
         """qdd and the base acceleration for the current state and io.target, without integrating
         (scratch a[e, 0] and qdd); for tests against independent dynamics."""

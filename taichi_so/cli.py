@@ -5,6 +5,7 @@
     taichi-so run --resume runs/long               # continue an interrupted run, bitwise identical
     taichi-so run twowheeled --from runs/long/final_state.npz --seconds 60 --out runs/replay
     taichi-so sweep twowheeled --grid wheel_size=1.0:1.2:21 --seeds 16 --out runs/wheels
+    taichi-so sweep twowheeled --grid wheel_size=1.0:1.2:21 --grid mass_factor=0.5:2:8 --seeds 16 --batch 64 --ray
     taichi-so figure --list | taichi-so figure NAME [--smoke]
     taichi-so animate runs/long/run.npz --out x.mp4 [--camera follow|fixed|top] [--panel] [--grid 4x4]
     taichi-so view runs/long/run.npz               # one self-contained HTML file: orbit, play, scrub
@@ -183,46 +184,70 @@ def grid_values(items, seeds):
 
 
 def cmd_sweep(args):
-    from . import Simulation, init, metrics
-    from .plots import plot_sweep
+    from . import init, sweep
+    from .plots import plot_label_map, plot_sweep
 
-    init(threads=args.threads)
     grid, names, cells = grid_values(args.grid, args.seeds)
     envs = cells * args.seeds
-    sets = {**RUN_DEFAULTS, **parse_sets(args.set, envs), **grid}
+    sets = {**RUN_DEFAULTS, **parse_sets(args.set, envs)}
     controller = args.controller or DEFAULT_CONTROLLER.get(args.body, "fixed")
-    sim = Simulation(args.body, envs=envs, seed=args.seed, controller=controller, params=sets)
-    steps = int(round(args.seconds / sim.dt))
-    print(f"taichi-so: sweep {args.body} over {' x '.join(names)}: {cells} cells x {args.seeds} seeds = {envs} envs",
-          file=sys.stderr)
-    out = sim.run(steps=steps, record=("base", "sensors", "controller"), record_every=args.record_every,
-                  progress=Progress(sim))
-    half = out["time"].shape[0] // 2
-    dt = sim.dt * args.record_every
-    labels, m = metrics.classify(out["base_pos"][half:, :, :2],
-                                 metrics.motion(out["base_vel"][half:], out["base_angvel"][half:]), dt)
-    rows = []
-    for e in range(envs):
-        row = {n: float(grid[n][e]) for n in names}
-        row.update(env=e, seed_index=e % args.seeds, pattern=labels[e], speed=float(m["speed"][e]),
-                   recurrence=float(m["recurrence"][e]), periodicity=float(m["periodicity"][e]),
-                   period_s=float(m["period"][e]), extent=float(m["extent"][e]),
-                   elongation=float(m["elongation"][e]), turn_rate=float(m["turn_rate"][e]))
-        if "C" in out and out["C"].shape[-2:] == (2, 2):
-            row["so2_index"] = float(metrics.so2_index(out["C"][half:, e:e + 1])[0])
-            row["rotation_angle"] = float(metrics.rotation_angle(out["C"][half:, e]).mean())
-        rows.append(row)
-    os.makedirs(args.out, exist_ok=True)
+    plan = sweep.make_plan(args.body, grid, names, args.seeds, sets, controller, args.seed, args.seconds,
+                           args.record_every, batch=args.batch, threads=args.threads or 1)
+    _check_sweep(plan)
+    if args.ray is None:
+        init(threads=args.threads)
+    else:
+        sweep.require_ray()
+    todo = sweep.prepare(plan, args.out)          # another sweep in --out stops here, before any work
+    n_batches = len(sweep.batches(plan))
+    where = "here" if args.ray is None else f"on Ray ({args.ray or 'a local cluster'})"
+    print(f"taichi-so: sweep {args.body} over {' x '.join(names)}: {cells} cells x {args.seeds} seeds = {envs} envs "
+          f"in {n_batches} batch{'es' if n_batches > 1 else ''} of <= {plan['batch']} ({n_batches - len(todo)} done "
+          f"before), {where}", file=sys.stderr)
+    rows, diverged, info = sweep.run(plan, args.out, ray_address=args.ray, progress=BatchProgress())
     summary = dict(body=args.body, controller=controller, grid={n: sorted(set(map(float, grid[n]))) for n in names},
-                   seeds=args.seeds, seconds=args.seconds, envs=rows, diverged=sim.diverged)
+                   seeds=args.seeds, seconds=args.seconds, batches=n_batches, envs=rows, diverged=diverged)
     path = os.path.join(args.out, "summary.json")
     with open(path + ".tmp", "w") as fh:
         json.dump(summary, fh, indent=1)
     os.replace(path + ".tmp", path)
+    tables = sweep.write_table(rows, names, args.out)
     png = plot_sweep(summary, names, os.path.join(args.out, "summary.png"))
-    sim.save(os.path.join(args.out, "final_state.npz"))
-    print(f"taichi-so: wrote {path} and {png}", file=sys.stderr)
+    if n_batches == 1:                 # one batch: its final state is the sweep's
+        os.replace(os.path.join(args.out, "batches", "0000_state.npz"), os.path.join(args.out, "final_state.npz"))
+    extra = [plot_label_map(rows, names, os.path.join(args.out, "label_map.png"))] if args.plot else []
+    print(f"taichi-so: wrote {', '.join([path, png] + tables + extra)} "
+          f"({info['ran']} of {n_batches} batches run now, {info['wall']:.1f} s)", file=sys.stderr)
+    if diverged:
+        print(f"taichi-so: diverged envs (env: step): {diverged}", file=sys.stderr)
     return 0
+
+
+def _check_sweep(plan):
+    """Bad parameters fail here, in one line, before any batch runs (Simulation's own checks)."""
+    from .params import RUN_PARAMS, resolve
+    from . import bodies, controllers
+
+    body = bodies.get(plan["body"])
+    ctrl = controllers.make(plan["controller"])
+    resolve(plan["params"], [(f"body '{body.NAME}'", body.PARAMS), ("run", RUN_PARAMS),
+                             (f"controller '{ctrl.name}'", ctrl.PARAMS)], plan["envs"])
+
+
+class BatchProgress:
+    """Batches done across tasks, the elapsed time and an estimate of the rest."""
+
+    def __init__(self, stream=sys.stderr):
+        self.stream, self.first = stream, None
+
+    def __call__(self, done, total, wall):
+        if self.first is None:
+            self.first = done
+        ran = done - self.first
+        eta = wall / ran * (total - done) if ran else float("nan")
+        self.stream.write(f"  batches {done}/{total} done  {wall:.1f} s" + (f", ~{eta:.0f} s to go" if ran and
+                          done < total else "") + "\n")
+        self.stream.flush()
 
 
 def cmd_figure(args):
@@ -344,9 +369,12 @@ def build_parser():
                         "run and controller parameters")
     r.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR")
     r.set_defaults(func=cmd_run)
-    sw = sub.add_parser("sweep", help="run a parameter grid x seeds in one batch and summarise the behaviour",
-                        description="One batch runs every cell of the grid with --seeds noise seeds; writes "
-                                    "summary.json (per env: grid values, pattern label, metrics) and summary.png.")
+    sw = sub.add_parser("sweep", help="run a parameter grid x seeds (here or on Ray) and tabulate the behaviour",
+                        description="Runs every cell of the grid with --seeds noise seeds, in batches of --batch envs "
+                                    "(here, or as Ray tasks with --ray), bitwise the same however it is split; writes "
+                                    "results.csv (one row per env: grid values, seeds, pattern label, metrics), "
+                                    "summary.json and summary.png into --out. Run the same sweep into the same --out "
+                                    "again to resume it: finished batches are kept.")
     sw.add_argument("body")
     sw.add_argument("--grid", action="append", required=True, metavar="NAME=A:B:N", help="a grid axis (repeatable)")
     sw.add_argument("--seeds", type=positive_int, default=4, help="noise seeds per grid cell (default 4)")
@@ -354,6 +382,12 @@ def build_parser():
     sw.add_argument("--set", action="append", metavar="NAME=VALUE", help="other parameters, as for run")
     sw.add_argument("--seconds", type=non_negative_float, default=120.0)
     sw.add_argument("--record-every", type=positive_int, default=10)
+    sw.add_argument("--batch", type=positive_int, default=None,
+                    help="envs per batch (one Simulation each; default: all envs in one batch)")
+    sw.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                    help="run the batches as Ray tasks: alone, a local cluster; 'auto' or HOST:PORT joins one "
+                         "(pip install 'taichi-so[ray]')")
+    sw.add_argument("--plot", action="store_true", help="also draw label_map.png: the majority label per grid cell")
     sw.add_argument("--seed", type=int, default=0)
     sw.add_argument("--threads", type=positive_int, default=None)
     sw.add_argument("--out", default="out/sweep")
@@ -375,7 +409,7 @@ def build_parser():
                         description="Ray-cast video of a run log (headless, CPU or GPU). MP4 (H.264) needs the "
                                     "imageio-ffmpeg package (pip install 'taichi-so[video]'); GIF needs nothing.")
     an.add_argument("log", help="a run.npz written by taichi-so run (records 'base' and 'joints')")
-    an.add_argument("--out", help="output .mp4 or .gif (default: next to the log, .mp4)")
+    an.add_argument("--out", help="output .mp4 or .gif (default: next to the log, .gif)")
     an.add_argument("--camera", default="follow", help="follow (default), fixed or top")
     an.add_argument("--env", type=int, default=0, help="the env to draw (with --grid: the first tile)")
     an.add_argument("--grid", metavar="CxR", help="tile C x R envs (env, env+1, ...) labelled by their parameters")

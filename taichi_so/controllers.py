@@ -17,7 +17,7 @@ import numpy as np
 
 from .enums import PAIR_A, PAIR_B
 from .errors import ParamError
-from .transfer import put
+from .transfer import put, shape_of
 from .params import Param
 
 
@@ -517,6 +517,56 @@ def _broadcast(a, shape, name):
     raise ParamError(f"controller: '{name}' must have shape {shape[1:]} or {shape}, got {a.shape}")
 
 
+class External(Controller):
+    """Motor commands from outside (an RL policy, a user's own loop): y = clip(a + y_inner, -1, 1)
+    with a the action written by `set_action` before each launch, y_inner the motor output of
+    an optional inner controller (a learning rule as exploration, as depRL uses DEP), else 0.
+    The inner controller's parameters, state, record and mirror map are its own."""
+    name = "external"
+
+    def __init__(self, inner=None):
+        self.inner = None if inner is None else make(inner)
+        if isinstance(self.inner, External):
+            raise ParamError("controller: an external controller's inner controller cannot be external")
+        self.PARAMS = dict(self.inner.PARAMS) if self.inner else {}
+        self.OUTPUTS = dict(self.inner.OUTPUTS) if self.inner else {}
+
+    def make_kernel(self, ns, nm):
+        from .kernels.fixed_controllers import ExternalKernel
+        return ExternalKernel(ns, nm, None if self.inner is None else self.inner.make_kernel(ns, nm))
+
+    def kernel_key(self):
+        return "ExternalKernel/" + (self.inner.kernel_key() if self.inner else "none")
+
+    def bind(self, model):
+        if self.inner:
+            self.inner.bind(model)
+
+    def init_state(self, kernel, p, envs):
+        put(kernel.action, np.zeros(shape_of(kernel.action)))
+        if self.inner:
+            self.inner.init_state(kernel.inner, p, envs)
+
+    def set_params(self, kernel, p):
+        if self.inner:
+            self.inner.set_params(kernel.inner, p)
+
+    def set_action(self, kernel, a):
+        put(kernel.action, a)
+
+    def state(self, kernel):
+        return self.inner.state(kernel.inner) if self.inner else {}
+
+    def mirror_state(self, snap, mm):
+        return self.inner.mirror_state(snap, mm) if self.inner else dict(snap)
+
+    def record_layout(self, ns, nm):
+        return self.inner.record_layout(ns, nm) if self.inner else []
+
+    def describe(self):
+        return {"name": self.name, "inner": self.inner.describe() if self.inner else None}
+
+
 def _pad(a, shape):
     out = np.zeros(shape)
     out[tuple(slice(0, n) for n in a.shape)] = a
@@ -524,7 +574,7 @@ def _pad(a, shape):
 
 
 CONTROLLERS = {"constant": Constant, "sine": Sine, "fixed": Linear, "so2": SO2, "ulr": ULR,
-               "homeokinesis": Homeokinesis, "pimax": PiMax, "dep": DEP}
+               "homeokinesis": Homeokinesis, "pimax": PiMax, "dep": DEP, "external": External}
 
 
 def make(spec) -> Controller:

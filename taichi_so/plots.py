@@ -140,3 +140,50 @@ def animate_log(log, out=None, frames=100, env=0):
     plt.close(fig)
     os.replace(tmp, out)
     return out
+
+
+def plot_label_map(rows, names, path):
+    """The majority pattern label of each grid cell (over its seeds) as an image over a 1-D or
+    2-D grid, with the fraction of seeds that agree written in each cell."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from collections import Counter
+
+    from .errors import ParamError
+
+    if len(names) not in (1, 2):
+        raise ParamError(f"plot: a label map needs a 1-D or 2-D grid, got {len(names)} axes ({', '.join(names)})")
+    xs = sorted({r[names[0]] for r in rows})
+    ys = sorted({r[names[1]] for r in rows}) if len(names) == 2 else [0.0]
+    labels = sorted({r["pattern"] for r in rows})
+    code = {lab: i for i, lab in enumerate(labels)}
+    cells = {}
+    for r in rows:
+        cells.setdefault((r[names[0]], r[names[1]] if len(names) == 2 else 0.0), []).append(r["pattern"])
+    img = np.full((len(ys), len(xs)), np.nan)
+    agree = np.zeros_like(img)
+    for (x, y), labs in cells.items():
+        lab, n = Counter(labs).most_common(1)[0]
+        img[ys.index(y), xs.index(x)] = code[lab]
+        agree[ys.index(y), xs.index(x)] = n / len(labs)
+    cmap = plt.get_cmap("tab10", max(len(labels), 1))
+    fig, ax = plt.subplots(figsize=(max(5, 0.35 * len(xs) + 3), max(3, 0.35 * len(ys) + 2)))
+    ax.imshow(img, origin="lower", cmap=cmap, vmin=-0.5, vmax=len(labels) - 0.5, aspect="auto")
+    if len(xs) * len(ys) <= 400:
+        for j in range(len(ys)):
+            for i in range(len(xs)):
+                ax.text(i, j, f"{agree[j, i]:.0%}", ha="center", va="center", fontsize=6)
+    step = max(1, len(xs) // 10)
+    ax.set_xticks(range(0, len(xs), step), [f"{v:.3g}" for v in xs[::step]])
+    ax.set_xlabel(names[0])
+    if len(names) == 2:
+        step = max(1, len(ys) // 10)
+        ax.set_yticks(range(0, len(ys), step), [f"{v:.3g}" for v in ys[::step]])
+        ax.set_ylabel(names[1])
+    else:
+        ax.set_yticks([])
+    handles = [plt.Rectangle((0, 0), 1, 1, color=cmap(code[lab])) for lab in labels]
+    ax.legend(handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.set_title("majority pattern per cell (share of seeds that agree)")
+    return save_figure(fig, path)

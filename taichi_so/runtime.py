@@ -67,6 +67,10 @@ def _cache_dir(settings: dict) -> str:
     return os.path.join(base, f"ticache-{__version__}-{tag}")
 
 
+def is_initialised() -> bool:
+    return bool(_state)
+
+
 def ensure_init():
     if not _state:
         init()

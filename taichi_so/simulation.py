@@ -334,12 +334,16 @@ class Simulation:
                     seed=np.asarray(self.seed_arg).tolist(), dt=self.dt, substeps=self.substeps,
                     user_params=sorted(self._user_params), runtime=runtime.info())
 
-    def save(self, path):
-        """Write config, parameters and the complete state to an .npz file (atomically)."""
+    def save_dict(self) -> dict:
+        """What `save` writes: config, parameters and the complete state, as arrays by name."""
         d = {"config": np.array(json.dumps(self.config()))}
         d.update({"param/" + k: v for k, v in self.params.items()})
         d.update({"state/" + k: v for k, v in self.snapshot().items()})
-        atomic_savez(path, d)
+        return d
+
+    def save(self, path):
+        """Write config, parameters and the complete state to an .npz file (atomically)."""
+        atomic_savez(path, self.save_dict())
 
     @classmethod
     def load(cls, path):
@@ -367,6 +371,24 @@ class Simulation:
         self._engine.accelerations(h)
         a, qdd = transfer.read([self.fields.scratch.a, self.fields.scratch.qdd])
         return a[:, 0], qdd
+
+    def observe(self):
+        """(x (E x ns), reward (E,)): the sensors and the reward channel of the current state as
+        the next control step will read them (its noise included); the state is not changed."""
+        self._activate()
+        self._engine.observe()
+        return transfer.read([self.fields.io.x, self.fields.io.reward])
+
+    def reset(self, seed=None):
+        """Every env back to its initial state (controller included), with the seeds of `seed`
+        (as the constructor's; default: the constructor's own)."""
+        self._activate()
+        if seed is not None:
+            self.seed_arg, self._seeds = seed, env_seeds(seed, self.envs)
+        with transfer.batch():
+            self._reset_state(self._seeds)
+        self._step = 0
+        self.diverged = {}
 
     def body_poses(self):
         """World rotation (E x NB x 3 x 3) and origin (E x NB x 3) of every segment now."""

@@ -1,0 +1,150 @@
+"""Gymnasium interface: a batched Simulation as a `gymnasium.vector.VectorEnv` (and, for
+Gymnasium's own env checker and single-env code, a one-env `gymnasium.Env`).
+
+Observations are the sensors x (what the next control step will read, its noise included),
+actions the motor commands in [-1, 1], one control step per `step`. With `controller` set (a
+learning rule, e.g. "dep"), that controller runs inside the kernel and its motor output is added
+to the action (clipped to [-1, 1]): self-organized exploration under a policy, as depRL uses DEP.
+The reward is the body's reward channel (e.g. the hexapod's forward speed), or
+`reward(obs, sim)` of the user's choosing; 0 for a body without one.
+`terminated` when an env diverges (its state stops being finite), `truncated` at
+`max_episode_steps`. Autoreset follows Gymnasium 1.x's next-step mode: the step after an
+episode ends resets that env (its action is ignored, reward 0). `reset(seed=s)` gives every env
+the seeds `env_seeds(s, num_envs)`; the same seed gives the same observations bit for bit, and
+an env's k-th episode after a reset has its own seed derived from that env's.
+
+Gymnasium is an optional extra: `pip install "taichi-so[gym]"`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ParamError
+
+
+def _gymnasium():
+    try:
+        import gymnasium
+    except ImportError:
+        raise ParamError("gym: the Gymnasium interface needs the gymnasium package: "
+                         "pip install 'taichi-so[gym]'") from None
+    return gymnasium
+
+
+def _episode_seed(seed, episode):
+    """The seed of an env's episode `episode` (0: its own seed)."""
+    from .kernels.rng import pcg_np
+    if episode == 0:
+        return np.uint32(seed)
+    return pcg_np(np.uint32(seed) ^ pcg_np(np.uint32(episode) + np.uint32(0x9E3779B9)))
+
+
+def make_vec(body, num_envs, controller=None, max_episode_steps=1000, reward=None, seed=0, **params):
+    """A gymnasium.vector.VectorEnv of `num_envs` robots of `body` (params as for Simulation)."""
+    gym = _gymnasium()
+    from .controllers import External
+    from .simulation import Simulation
+
+    class TaichiSOVectorEnv(gym.vector.VectorEnv):
+        metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_modes": []}
+
+        def __init__(self):
+            if not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1:
+                raise ParamError(f"max_episode_steps: must be a positive integer, got {max_episode_steps!r}")
+            self.sim = Simulation(body, envs=int(num_envs), seed=seed, controller=External(controller),
+                                  params=params)
+            self.num_envs = self.sim.envs
+            ns, nm = self.sim.model.ns, self.sim.model.nm
+            if nm == 0:
+                raise ParamError(f"body: '{self.sim.body.NAME}' has no motors to act on")
+            self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (ns,), np.float64)
+            self.single_action_space = gym.spaces.Box(-1.0, 1.0, (nm,), np.float64)
+            self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, self.num_envs)
+            self.action_space = gym.vector.utils.batch_space(self.single_action_space, self.num_envs)
+            self.max_episode_steps = int(max_episode_steps)
+            self._reward = reward
+            self._initial = None
+
+        def reset(self, *, seed=None, options=None):
+            super().reset(seed=seed)
+            sim = self.sim
+            sim.reset(seed=seed)
+            self._initial = sim.snapshot()
+            self._episode = np.zeros(self.num_envs, np.int64)
+            self._steps = np.zeros(self.num_envs, np.int64)
+            self._done = np.zeros(self.num_envs, bool)
+            obs, _ = sim.observe()
+            return obs, {}
+
+        def step(self, actions):
+            if self._initial is None:
+                raise ParamError("step: call reset() first")
+            sim = self.sim
+            a = np.asarray(actions, dtype=np.float64)
+            if a.shape != self.action_space.shape or not np.all(np.isfinite(a)):
+                raise ParamError(f"actions: expected finite numbers of shape {self.action_space.shape}, got "
+                                 f"shape {a.shape}")
+            sim.controller.set_action(sim._kernel, np.clip(a, -1.0, 1.0))
+            sim.run(steps=1, record=())
+            again = self._done
+            if again.any():
+                self._restart(np.flatnonzero(again))
+            obs, r = sim.observe()
+            rew = np.zeros(self.num_envs) if self._reward is None and sim.model.reward_kind < 0 else \
+                (np.asarray(self._reward(obs, sim), dtype=np.float64) if self._reward is not None else r.copy())
+            self._steps = np.where(again, 0, self._steps + 1)
+            term = np.zeros(self.num_envs, bool)
+            for e in sim.diverged:
+                term[e] = not again[e]
+            trunc = ~again & ~term & (self._steps >= self.max_episode_steps)
+            rew = np.where(again, 0.0, rew)
+            self._done = term | trunc
+            return obs, rew, term, trunc, {}
+
+        def _restart(self, envs):
+            """Envs `envs` back to their initial state, each with its next episode's seed."""
+            sim = self.sim
+            snap = sim.snapshot()
+            self._episode[envs] += 1
+            for name, v in self._initial.items():
+                if np.ndim(v) and name in snap:
+                    snap[name][envs] = v[envs]
+            base = self._initial["seed"]
+            snap["seed"][envs] = [_episode_seed(base[e], self._episode[e]) for e in envs]
+            sim.restore(snap)
+
+        def close(self, **kwargs):
+            self.sim.close()
+
+    return TaichiSOVectorEnv()
+
+
+def make(body, controller=None, max_episode_steps=1000, reward=None, seed=0, **params):
+    """One robot as a gymnasium.Env (the vector env with one env underneath)."""
+    gym = _gymnasium()
+    vec = make_vec(body, 1, controller=controller, max_episode_steps=max_episode_steps, reward=reward, seed=seed,
+                   **params)
+
+    class TaichiSOEnv(gym.Env):
+        metadata = {"render_modes": []}
+
+        def __init__(self):
+            self.vec = vec
+            self.observation_space = vec.single_observation_space
+            self.action_space = vec.single_action_space
+
+        def reset(self, *, seed=None, options=None):
+            super().reset(seed=seed)
+            obs, info = self.vec.reset(seed=seed)
+            return obs[0], info
+
+        def step(self, action):
+            obs, rew, term, trunc, info = self.vec.step(np.asarray(action, dtype=np.float64)[None])
+            if term[0] or trunc[0]:
+                self.vec._done[:] = False          # a single env is reset by its user, not autoreset
+            return obs[0], float(rew[0]), bool(term[0]), bool(trunc[0]), info
+
+        def close(self):
+            self.vec.close()
+
+    return TaichiSOEnv()

@@ -1,0 +1,114 @@
+"""The Gymnasium vector environment: spaces, deterministic reset and step (bit for bit), a random
+policy for 1000 steps with next-step autoreset, truncation and termination, an in-kernel
+learning controller added to the action, Gymnasium's own env checker on the one-env variant."""
+import sys
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium", reason="Gymnasium is an optional extra: pip install 'taichi-so[gym]'")
+
+import taichi_so as ts  # noqa: E402
+from taichi_so import gym as tsgym  # noqa: E402
+from taichi_so.errors import ParamError  # noqa: E402
+
+NOISE = {"noise": 0.05, "noise_seconds": 1.0}
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = tsgym.make_vec("twowheeled", 4, max_episode_steps=300, **NOISE)
+    yield e
+    e.close()
+
+
+def test_spaces_and_autoreset_mode(env):
+    assert env.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    assert env.single_observation_space.shape == (2,) and env.single_action_space.shape == (2,)
+    assert env.observation_space.shape == (4, 2) and env.action_space.shape == (4, 2)
+    obs, info = env.reset(seed=3)
+    assert obs in env.observation_space and obs.dtype == np.float64 and info == {}
+
+
+def _rollout(env, seed, steps, policy_seed=0):
+    rng = np.random.default_rng(policy_seed)
+    obs, _ = env.reset(seed=seed)
+    out = [obs.copy()]
+    for _ in range(steps):
+        obs, rew, term, trunc, _ = env.step(rng.uniform(-1, 1, env.action_space.shape))
+        out.append(np.concatenate([obs.ravel(), rew, term, trunc]))
+    return out
+
+
+def test_reset_and_step_are_deterministic(env):
+    a, b = _rollout(env, 5, 40), _rollout(env, 5, 40)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    c = _rollout(env, 6, 40)
+    assert not np.array_equal(a[0], c[0])                   # another seed, other sensor noise
+
+
+def test_observation_is_what_the_next_control_step_senses(env):
+    """obs after step k equals the sensors the kernel reads at the start of step k+1 (recorded x)."""
+    sim = env.sim
+    env.reset(seed=2)
+    obs, *_ = env.step(np.full((4, 2), 0.5))
+    sim.controller.set_action(sim._kernel, np.full((4, 2), 0.5))
+    x_next = sim.run(steps=1, record=("sensors",))["x"][0]
+    assert np.array_equal(obs, x_next)
+
+
+def test_random_policy_1000_steps_with_truncation_and_autoreset(env):
+    rng = np.random.default_rng(1)
+    env.reset(seed=1)
+    truncs, resets, speed = 0, 0, 0.0
+    for k in range(1000):
+        obs, rew, term, trunc, _ = env.step(rng.uniform(-1, 1, (4, 2)))
+        assert obs.shape == (4, 2) and np.all(np.isfinite(obs)) and not term.any()
+        if k and prev_done.any():                               # noqa: F821 (set below)
+            assert np.all(rew[prev_done] == 0.0) and not trunc[prev_done].any()
+            resets += int(prev_done.sum())
+        truncs += int(trunc.sum())
+        prev_done = term | trunc                                # noqa: F841
+        speed = max(speed, float(np.abs(obs).max()))
+    assert truncs == 3 * 4 and resets == 3 * 4                 # episodes of 300 steps: 3 ends, 3 resets
+    assert speed > 0.01                                         # the wheels did turn
+
+
+def test_terminated_on_divergence(env):
+    env.reset(seed=0)
+    snap = env.sim.snapshot()
+    snap["qd"][1, 1] = np.nan                                   # env 1's state stops being finite
+    env.sim.restore(snap)
+    _, _, term, trunc, _ = env.step(np.zeros((4, 2)))
+    assert list(term) == [False, True, False, False] and not trunc.any()
+    obs, rew, term, _, _ = env.step(np.zeros((4, 2)))           # next step: env 1 starts again
+    assert np.all(np.isfinite(obs)) and not term.any() and rew[1] == 0.0
+
+
+def test_inner_learning_controller_adds_to_the_action(taichi):
+    e = tsgym.make_vec("twowheeled", 2, controller="so2", max_episode_steps=100)
+    e.reset(seed=0)
+    obs0 = e.sim.observe()[0].copy()
+    for _ in range(20):
+        e.step(np.zeros((2, 2)))
+    moved = e.sim.snapshot()["qd"]
+    assert np.abs(moved).max() > 0.1 and obs0.shape == (2, 2)  # the SO(2) controller drives alone
+
+
+def test_gymnasium_env_checker_on_one_env(taichi):
+    from gymnasium.utils.env_checker import check_env
+
+    single = tsgym.make("twowheeled", max_episode_steps=50, **NOISE)
+    check_env(single, skip_render_check=True)
+    obs, _ = single.reset(seed=4)
+    assert obs in single.observation_space
+
+
+def test_bad_actions_and_missing_gymnasium_are_one_line(env, monkeypatch):
+    env.reset(seed=0)
+    with pytest.raises(ParamError, match="actions: expected finite numbers of shape"):
+        env.step(np.zeros((3, 2)))
+    monkeypatch.setitem(sys.modules, "gymnasium", None)
+    with pytest.raises(ParamError, match=r"pip install 'taichi-so\[gym\]'"):
+        tsgym.make_vec("twowheeled", 1)
+    assert ts is not None
