@@ -311,34 +311,22 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"taichi-so: {message} (see {self.prog} --help)\n")
 
 
-def positive_int(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got '{text}'") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got '{text}'")
-    return v
+def _number(convert, ok, what):
+    """An argparse type: `convert` the text, accept it where ok(value), else name what is allowed."""
+    def parse(text):
+        try:
+            v = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got '{text}'") from None
+        if not ok(v):
+            raise argparse.ArgumentTypeError(f"expected {what}, got '{text}'")
+        return v
+    return parse
 
 
-def non_negative_float(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got '{text}'") from None
-    if not v >= 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got '{text}'")
-    return v
-
-
-def positive_float(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got '{text}'") from None
-    if not 0 < v < float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got '{text}'")
-    return v
+positive_int = _number(int, lambda v: v >= 1, "a positive integer")
+non_negative_float = _number(float, lambda v: v >= 0, "a number >= 0")
+positive_float = _number(float, lambda v: 0 < v < float("inf"), "a number > 0")
 
 
 def build_parser():
