@@ -124,7 +124,9 @@ class Renderer:
         texs = []
         for i in range(len(scene.envs)):
             if trail:
-                tex, x0, y0, cell = trail_texture(scene.trail[i], scene.index, 0.03 * size)
+                extent = float(np.ptp(scene.trail[i][:, :2], axis=0).max())
+                width = max(0.03 * size, extent / 250)    # seen from afar too (the fixed and top cameras)
+                tex, x0, y0, cell = trail_texture(scene.trail[i], scene.index, width)
                 self.tex_meta.append((len(texs), x0, y0, cell))
                 texs.append(tex)
             else:
