@@ -94,9 +94,8 @@ class ExternalKernel:
         self.has_inner = inner is not None
 
     def allocate(self, f):
-        if self.inner is not None:
+        if self.has_inner:
             self.inner.allocate(f)
-            self.inner_arrays = self.inner.arrays
         allocate(self, f, self.ARRAYS, dict(m=max(self.nm, 1)))
 
     @ti.func

@@ -225,13 +225,10 @@ def cmd_sweep(args):
 
 def _check_sweep(plan):
     """Bad parameters fail here, in one line, before any batch runs (Simulation's own checks)."""
-    from .params import RUN_PARAMS, resolve
     from . import bodies, controllers
+    from .params import resolve, tables_of
 
-    body = bodies.get(plan["body"])
-    ctrl = controllers.make(plan["controller"])
-    resolve(plan["params"], [(f"body '{body.NAME}'", body.PARAMS), ("run", RUN_PARAMS),
-                             (f"controller '{ctrl.name}'", ctrl.PARAMS)], plan["envs"])
+    resolve(plan["params"], tables_of(bodies.get(plan["body"]), controllers.make(plan["controller"])), plan["envs"])
 
 
 class BatchProgress:

@@ -84,14 +84,16 @@ def make_vec(body, num_envs, controller=None, max_episode_steps=1000, reward=Non
             if a.shape != self.action_space.shape or not np.all(np.isfinite(a)):
                 raise ParamError(f"actions: expected finite numbers of shape {self.action_space.shape}, got "
                                  f"shape {a.shape}")
-            sim.controller.set_action(sim._kernel, np.clip(a, -1.0, 1.0))
+            sim.set_action(np.clip(a, -1.0, 1.0))
             sim.run(steps=1, record=())
             again = self._done
             if again.any():
                 self._restart(np.flatnonzero(again))
             obs, r = sim.observe()
-            rew = np.zeros(self.num_envs) if self._reward is None and sim.model.reward_kind < 0 else \
-                (np.asarray(self._reward(obs, sim), dtype=np.float64) if self._reward is not None else r.copy())
+            if self._reward is not None:
+                rew = np.asarray(self._reward(obs, sim), dtype=np.float64)
+            else:                              # the body's reward channel (0 where it has none)
+                rew = r.copy() if sim.model.reward_kind >= 0 else np.zeros(self.num_envs)
             self._steps = np.where(again, 0, self._steps + 1)
             term = np.zeros(self.num_envs, bool)
             for e in sim.diverged:

@@ -111,7 +111,7 @@ import numpy as np
 from . import builder as B
 from . import enums
 from .errors import BodyError, ParamError
-from .params import RUN_PARAMS, resolve
+from .params import RUN_PARAMS, resolve, tables_of
 
 PLACEHOLDER_MASS = 1e-9
 PLACEHOLDER_INERTIA = 1e-9
@@ -129,9 +129,8 @@ def describe(body, params=None):
     from . import bodies as registry
 
     body = registry.get(body)
-    tables = [(f"body '{body.NAME}'", body.PARAMS), ("run", RUN_PARAMS)]
     merged = {**getattr(body, "RUN_DEFAULTS", {}), **(params or {})}
-    resolved = resolve(merged, tables, 1)
+    resolved = resolve(merged, tables_of(body), 1)
     p = {k: float(v[0]) for k, v in resolved.items()}
     source = f"body '{body.NAME}'"
     b = B.BodyBuilder(body.NAME, source)
@@ -145,25 +144,15 @@ def describe(body, params=None):
     return body, p, spec
 
 
-def _rodrigues(k, q):
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + np.sin(q) * K + (1.0 - np.cos(q)) * (K @ K)
-
-
 def _poses(spec, q):
     """World rotation and origin of every segment at joint positions q (q[0] unused)."""
+    from .scene import kinematics
+
     segs = spec.segments
-    R, p = [None] * len(segs), [None] * len(segs)
-    R[0], p[0] = np.asarray(segs[0].rot, float), np.asarray(segs[0].anchor, float)
-    for b in range(1, len(segs)):
-        s, lam = segs[b], segs[b].parent
-        if s.joint == enums.JOINT_REVOLUTE:
-            R[b] = R[lam] @ s.rot @ _rodrigues(s.axis, q[b])
-            p[b] = p[lam] + R[lam] @ s.anchor
-        else:
-            R[b] = R[lam] @ s.rot
-            p[b] = p[lam] + R[lam] @ (s.anchor + s.rot @ s.axis * q[b])
-    return R, p
+    R, p = kinematics([s.parent for s in segs], [s.joint for s in segs], [s.rot for s in segs],
+                      [s.axis for s in segs], [s.anchor for s in segs], np.asarray(segs[0].rot, float)[None],
+                      np.asarray(segs[0].anchor, float)[None], np.asarray(q, float)[None])
+    return R[0], p[0]
 
 
 def _jacobians(spec, q, R, p):

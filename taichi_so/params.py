@@ -65,6 +65,14 @@ def check_table_values(table: dict, values: dict, where: str):
             raise ParamError(f"{where}: parameter '{name}' must be an integer; allowed: {p.allowed()}")
 
 
+def tables_of(body=None, controller=None, run=True) -> list[tuple[str, dict]]:
+    """The parameter tables `resolve` reads, named as its errors name them: the body's, the run
+    parameters, the controller's (each where given)."""
+    out = [(f"body '{body.NAME}'", body.PARAMS)] if body is not None else []
+    out += [("run", RUN_PARAMS)] if run else []
+    return out + ([(f"controller '{controller.name}'", controller.PARAMS)] if controller is not None else [])
+
+
 def resolve(user: dict, tables: list[tuple[str, dict]], envs: int, where: str = "params") -> dict:
     """Merge defaults with `user` into {name: float64 array (envs,)}; every error names the parameter."""
     known = {}

@@ -1,4 +1,5 @@
-"""Default plots of a run: the trajectory in the plane, and sensors/motors over time."""
+"""Default plots of a run (the trajectory in the plane, sensors and motors over time) and of a
+sweep (patterns and a metric over the grid, the label map). Videos: taichi_so/video.py."""
 from __future__ import annotations
 
 import os
@@ -46,35 +47,6 @@ def plot_run(series: dict, sim, path):
     return save_figure(fig, path)
 
 
-def draw_body(ax, sim, title, trace=None, env=0):
-    """Draw env `env` of `sim` on a 3-D axis: the kinematic tree as lines between joint
-    origins, contact spheres as circles scaled by their radius, the ground, and an optional
-    trace (k x 3) of the base."""
-    R, p = sim.body_poses()
-    centres, radii = sim.contact_points()
-    par = sim.model.parent
-    p, c, r = p[env], centres[env], radii[env]
-    ax.cla()
-    for b in range(1, len(par)):
-        a = p[par[b]]
-        ax.plot([a[0], p[b][0]], [a[1], p[b][1]], [a[2], p[b][2]], "-", color="tab:blue", lw=2)
-    ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=10, color="k")
-    if len(c):
-        ax.scatter(c[:, 0], c[:, 1], c[:, 2], s=20 + 3000 * r ** 2, facecolors="none", edgecolors="tab:orange")
-    pts = [p] + ([c] if len(c) else [])
-    if trace is not None and len(trace):
-        ax.plot(trace[:, 0], trace[:, 1], 0 * trace[:, 2], "-", color="tab:green", lw=1)
-    allp = np.concatenate(pts)
-    mid, span = allp.mean(0), max(0.6, np.ptp(allp, axis=0).max()) / 2 + 0.1
-    if trace is not None and len(trace):
-        lo, hi = np.minimum(trace.min(0), allp.min(0)), np.maximum(trace.max(0), allp.max(0))
-        mid, span = (lo + hi) / 2, max(0.6, (hi - lo)[:2].max()) / 2 + 0.2
-    ax.set(xlim=(mid[0] - span, mid[0] + span), ylim=(mid[1] - span, mid[1] + span), zlim=(0, 2 * span),
-           xlabel="x", ylabel="y", zlabel="z", title=title)
-    xx, yy = np.meshgrid(np.linspace(mid[0] - span, mid[0] + span, 2), np.linspace(mid[1] - span, mid[1] + span, 2))
-    ax.plot_surface(xx, yy, 0 * xx, alpha=0.15, color="gray")
-
-
 def plot_sweep(summary, names, path):
     """Pattern labels (colour) and a metric over the grid: one panel per grid axis (1-D grids)
     or an image of the majority label (2-D grids)."""
@@ -96,50 +68,6 @@ def plot_sweep(summary, names, path):
     ax[0].legend(fontsize=8)
     ax[1].set(xlabel=xname, ylabel=metric, title=f"{metric} (second half of the run)")
     return save_figure(fig, path)
-
-
-def animate_log(log, out=None, frames=100, env=0):
-    """A GIF (or MP4, by the extension of `out`) of a run log: the body in 3-D and its trace."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
-
-    from . import bodies
-    from .errors import SnapshotError
-    from .logs import read_log
-    from .simulation import Simulation
-
-    series, params, cfg = read_log(log)
-    for key in ("base_pos", "base_quat", "q"):
-        if key not in series:
-            raise SnapshotError(f"{log}: missing series '{key}' (record 'base' and 'joints' to animate)")
-    body = bodies.get(cfg["body"])
-    if not 0 <= env < series["base_pos"].shape[1]:
-        raise SnapshotError(f"{log}: env {env} is not in the log ({series['base_pos'].shape[1]} envs)")
-    sim = Simulation(cfg["body"], controller="constant", params={k: params[k][env] for k in body.PARAMS if k in params})
-    out = out or os.path.splitext(os.fspath(log))[0] + ".gif"
-    T = series["base_pos"].shape[0]
-    idx = np.unique(np.linspace(0, T - 1, min(frames, T)).astype(int))
-    fig = plt.figure(figsize=(6, 6))
-    ax = fig.add_subplot(projection="3d")
-    snap = sim.snapshot()
-
-    def frame(i):
-        k = idx[i]
-        snap["base_pos"][0] = series["base_pos"][k, env]
-        snap["base_quat"][0] = series["base_quat"][k, env]
-        snap["q"][0, 1:] = series["q"][k, env]
-        sim.restore(snap)
-        draw_body(ax, sim, f"{cfg['body']}  t = {series['time'][k]:.1f} s", trace=series["base_pos"][: k + 1, env])
-
-    anim = FuncAnimation(fig, frame, frames=len(idx))
-    mp4 = out.endswith(".mp4")
-    tmp = out + (".tmp.mp4" if mp4 else ".tmp.gif")
-    anim.save(tmp, writer=FFMpegWriter(fps=15) if mp4 else PillowWriter(fps=12))
-    plt.close(fig)
-    os.replace(tmp, out)
-    return out
 
 
 def plot_label_map(rows, names, path):

@@ -29,26 +29,34 @@ def rodrigues(k, q):
     return np.eye(3) + np.sin(q) * K + (1.0 - np.cos(q)) * (K @ K)
 
 
-def segment_poses(model, env, base_pos, base_quat, q):
-    """World rotations (T, nb, 3, 3) and origins (T, nb, 3) of every segment of env `env` of
-    `model`, for T recorded frames: base_pos (T, 3), base_quat (T, 4), q (T, nb - 1)."""
-    A = model.arrays
-    T, nb = len(base_pos), model.nb
+def kinematics(parent, jtype, joint_rot, joint_axis, joint_anchor, base_R, base_pos, q):
+    """The engine's forward kinematics (kernels/kinematics.py) in numpy: world rotations
+    (T, nb, 3, 3) and origins (T, nb, 3) of every segment for T poses, from the per-segment
+    joint rotation, axis and anchor (nb, ...), base_R (T, 3, 3), base_pos (T, 3) and the joint
+    positions q (T, nb) (q[:, 0] unused)."""
+    T, nb = len(base_pos), len(parent)
     R = np.empty((T, nb, 3, 3))
     p = np.empty((T, nb, 3))
-    R[:, 0] = rotation_matrices(base_quat)
-    p[:, 0] = base_pos
+    R[:, 0], p[:, 0] = base_R, base_pos
     for b in range(1, nb):
-        lam = model.parent[b]
-        J, k, anchor = A["joint_rot"][env, b], A["joint_axis"][env, b], A["joint_anchor"][env, b]
-        qb = q[:, b - 1]
-        if model.jtype[b] == JOINT_REVOLUTE:
+        lam, J, k, anchor = parent[b], joint_rot[b], joint_axis[b], joint_anchor[b]
+        qb = q[:, b]
+        if jtype[b] == JOINT_REVOLUTE:
             R[:, b] = R[:, lam] @ J @ rodrigues(k, qb)
             p[:, b] = p[:, lam] + R[:, lam] @ anchor
         else:
             R[:, b] = R[:, lam] @ J
             p[:, b] = p[:, lam] + np.einsum("tij,tj->ti", R[:, lam], anchor + (J @ k) * qb[:, None])
     return R, p
+
+
+def segment_poses(model, env, base_pos, base_quat, q):
+    """World rotations (T, nb, 3, 3) and origins (T, nb, 3) of every segment of env `env` of
+    `model`, for T recorded frames: base_pos (T, 3), base_quat (T, 4), q (T, nb - 1)."""
+    A = model.arrays
+    q = np.concatenate([np.zeros((len(q), 1)), q], axis=1)
+    return kinematics(model.parent, model.jtype, A["joint_rot"][env], A["joint_axis"][env], A["joint_anchor"][env],
+                      rotation_matrices(base_quat), base_pos, q)
 
 
 def shape_colors(model):
@@ -129,7 +137,7 @@ class Scene:
         from . import bodies
         from .logs import read_log
         from .model import build_model
-        from .params import RUN_PARAMS, resolve
+        from .params import RUN_PARAMS, resolve, tables_of
 
         series, params, cfg = read_log(log)
         self.path, self.config = str(log), cfg
@@ -156,7 +164,7 @@ class Scene:
         self.time_all = time
         known = {**self.body.PARAMS, **RUN_PARAMS}
         sel = {k: np.asarray(v)[self.envs] for k, v in params.items() if k in known}
-        self.params = resolve(sel, [("body", self.body.PARAMS), ("run", RUN_PARAMS)], len(self.envs), where=str(log))
+        self.params = resolve(sel, tables_of(self.body), len(self.envs), where=str(log))
         self.model = build_model(self.body, self.params, len(self.envs))
         self.ground_z = -self.params["contact_layer"]
         self.shapes, self.trail, self.bounds, self.body_bounds = [], [], [], []

@@ -29,7 +29,7 @@ from . import arrays
 from .errors import ParamError, SnapshotError
 from .logs import atomic_savez, read_npz
 from .model import MIRROR_DIAG, build_model
-from .params import RUN_PARAMS, resolve
+from .params import RUN_PARAMS, resolve, tables_of
 
 DEFAULT_RECORD = ("base", "sensors", "motors", "controller")
 GROUPS = tuple(arrays.record_groups()) + ("controller",)
@@ -69,10 +69,8 @@ class Simulation:
         self.body = body_registry.get(body)
         self.controller = ctl.make(controller)
         self._user_params = {k: np.asarray(v, dtype=np.float64) for k, v in (params or {}).items()}
-        tables = [(f"body '{self.body.NAME}'", self.body.PARAMS), ("run", RUN_PARAMS),
-                  (f"controller '{self.controller.name}'", self.controller.PARAMS)]
         params = {**run_defaults(self.body), **(params or {})}
-        self.params = resolve(params, tables, self.envs)
+        self.params = resolve(params, tables_of(self.body, self.controller), self.envs)
         self.seed_arg = seed
         seeds = env_seeds(seed, self.envs)
 
@@ -153,7 +151,7 @@ class Simulation:
             if name in self.body.PARAMS or name.startswith("ground_"):
                 raise ParamError(f"set_params: '{name}' is a body parameter; body parameters are fixed "
                                  f"after construction (make a new Simulation)")
-        tables = [("run", RUN_PARAMS), (f"controller '{self.controller.name}'", self.controller.PARAMS)]
+        tables = tables_of(controller=self.controller)
         current = {k: v for k, v in self.params.items() if k in RUN_PARAMS or k in self.controller.PARAMS}
         merged = resolve({**current, **params}, tables, self.envs, where="set_params")
         self.params.update(merged)
@@ -378,6 +376,14 @@ class Simulation:
         self._activate()
         self._engine.observe()
         return transfer.read([self.fields.io.x, self.fields.io.reward])
+
+    def set_action(self, a):
+        """The motor commands (E x nm) an `external` controller applies from the next control step on."""
+        if not hasattr(self.controller, "set_action"):
+            raise ParamError(f"set_action: the controller '{self.controller.name}' takes no actions; "
+                             f"use controller='external' (taichi_so.controllers.External)")
+        self._activate()
+        self.controller.set_action(self._kernel, np.asarray(a, dtype=np.float64))
 
     def reset(self, seed=None):
         """Every env back to its initial state (controller included), with the seeds of `seed`

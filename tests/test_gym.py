@@ -52,7 +52,7 @@ def test_observation_is_what_the_next_control_step_senses(env):
     sim = env.sim
     env.reset(seed=2)
     obs, *_ = env.step(np.full((4, 2), 0.5))
-    sim.controller.set_action(sim._kernel, np.full((4, 2), 0.5))
+    sim.set_action(np.full((4, 2), 0.5))
     x_next = sim.run(steps=1, record=("sensors",))["x"][0]
     assert np.array_equal(obs, x_next)
 
