@@ -12,7 +12,7 @@ _MODULES = {
     "twowheeled": "twowheeled", "autistic": "autistic", "rail_wheel": "rail_wheel", "chain": "chain",
     "hexapod": "hexapod", "humanoid": "humanoid", "humanoid_fixed": "humanoid", "humanoid_rot": "humanoid",
     "pendulum": "testing", "double_pendulum": "testing", "top": "testing", "sphere": "testing", "box": "testing",
-    "servo": "testing", "tree": "testing", "tree21": "testing",
+    "servo": "testing", "stop": "testing", "tree": "testing", "tree21": "testing",
 }
 
 

@@ -72,6 +72,15 @@ def _servo(p, b):
     b.sensor("arm", "joint_angle", "arm")
 
 
+def _stop(p, b):
+    """One rod on a hinge with stops at +-stop, driven into them by a fast velocity motor."""
+    b.base("stand", mass=1.0, inertia=np.eye(3) * 1e-3, floating=False)
+    b.link("arm", "stand", axis=(0, 1, 0), mass=1.0, com=(0.25, 0, 0), inertia=capsule_inertia(1.0, 0.02, 0.5, axis=0),
+           armature=0.0, limit=(-p["stop"], p["stop"]))
+    b.velocity_motor("arm", scale=p["vmax"], cap=p["cap"], gain=p["gain"])
+    b.sensor("arm", "joint_angle", "arm")
+
+
 def _tree(p, b):
     """Reproducible random tree: parents drawn among earlier segments (breadth-first order
     is restored by sorting on depth), random axes, anchors, masses and inertias."""
@@ -171,6 +180,10 @@ BODIES = {
                                            integer=True, shared=True),
                              "cap": Param(2.0, 1e-3, 1e3, "torque cap [N m]"), "gain": Param(100.0, 0.0, 1e6, "gain"),
                              "vmax": Param(4.0, 0.0, 1e3, "rate scale [rad/s]")}, _servo, "actuator test rig"),
+    "stop": _Body("stop", {"stop": Param(0.5, 0.0, 3.0, "stop angle [rad] (stops at +-stop)"),
+                           "cap": Param(5.0, 1e-3, 1e3, "motor torque cap [N m]"),
+                           "gain": Param(100.0, 0.0, 1e6, "motor gain [N m s/rad]"),
+                           "vmax": Param(20.0, 0.0, 1e3, "motor rate at u = 1 [rad/s]")}, _stop, "joint stop test rig"),
     "tree": _Body("tree", {"segments": Param(10, 2, 200, "number of segments", integer=True, shared=True),
                            "shape_seed": Param(0, 0, 2 ** 31, "seed of the random shape", integer=True, shared=True),
                            "floating": Param(1, 0, 1, "floating (1) or fixed (0) base", integer=True, shared=True)},

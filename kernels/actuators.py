@@ -43,12 +43,15 @@ def joint_torques(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.t
             tau += -k * (q + h * qd - m.spring_q0[e, b]) - c * qd
             dimp += h * c + h * h * k
         if m.has_limit[b] != 0:
+            # a stop engages when the step's predicted position q + h qd is past it, so a fast
+            # joint is caught in the step that would cross it, not one step later
             kl, cl = m.limit_k[e], m.limit_c[e]
-            if q < m.limit_lo[e, b]:
-                tau += -kl * (q + h * qd - m.limit_lo[e, b]) - cl * qd
+            q_pred = q + h * qd
+            if q_pred < m.limit_lo[e, b]:
+                tau += -kl * (q_pred - m.limit_lo[e, b]) - cl * qd
                 dimp += h * cl + h * h * kl
-            elif q > m.limit_hi[e, b]:
-                tau += -kl * (q + h * qd - m.limit_hi[e, b]) - cl * qd
+            elif q_pred > m.limit_hi[e, b]:
+                tau += -kl * (q_pred - m.limit_hi[e, b]) - cl * qd
                 dimp += h * cl + h * h * kl
         at = m.act_type[b]
         if at != 0:
@@ -78,3 +81,26 @@ def joint_torques(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.t
         w.act_tau[e, b] = act_tau
         w.act_dimp[e, b] = act_dimp
         w.act_cap[e, b] = act_cap
+
+
+@ti.func
+def catch_crossing_stops(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template(), h):
+    """Stops that this step's solution (Scratch qdd) crosses although the prediction q + h qd
+    was inside them: engage their implicit law now (added to Scratch tau and dimp) and return 1,
+    so that the caller solves the step again (one active-set iteration). A joint that a strong
+    motor accelerates into its stop is caught within the step instead of one step later."""
+    caught = 0
+    for b in range(1, nb):
+        if m.has_limit[b] != 0:
+            q, qd = s.q[e, b], s.qd[e, b]
+            q_pred = q + h * qd
+            lo, hi = m.limit_lo[e, b], m.limit_hi[e, b]
+            if lo <= q_pred and q_pred <= hi:
+                q_new = q + h * (qd + h * w.qdd[e, b])
+                if q_new < lo or q_new > hi:
+                    kl, cl = m.limit_k[e], m.limit_c[e]
+                    stop = lo if q_new < lo else hi
+                    w.tau[e, b] = w.tau[e, b] - kl * (q_pred - stop) - cl * qd
+                    w.dimp[e, b] = w.dimp[e, b] + h * cl + h * h * kl
+                    caught = 1
+    return caught

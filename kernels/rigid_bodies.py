@@ -2,7 +2,8 @@
 
 Substep 0: forward kinematics -> sensors and reward -> controller -> motor targets; every
 substep: forward kinematics (kept from the last substep where the momentum projection already
-computed it for the current state), external forces, joint torques, ABA, integration.
+computed it for the current state), external forces, joint torques, ABA (a second time when
+the step crosses a joint stop that was not engaged), integration.
 The plant hook (shared with kernels/map_world.py): control_step(e, m, s, io, w, dt, n_sub,
 fresh) -> fresh, where fresh = 1 says Scratch holds the kinematics of the current state; and
 diverged(e, s): the plant's state is not finite; observe(e, m, s, io, w): the sensors (and
@@ -11,7 +12,7 @@ reward) of the current state as the next control step will read them.
 import taichi as ti
 
 from . import spatial as sp
-from .actuators import joint_torques, motor_targets
+from .actuators import catch_crossing_stops, joint_torques, motor_targets
 from .aba import articulated_body
 from .forces import external_forces
 from .integrate import integrate
@@ -43,9 +44,7 @@ class RigidBodies:
                 sense_reward(m, s, io, w, e, self.reward_kind, self.reward_seg)
                 self.ctrl.act(e, s.step[e], s.step[e] * dt, io)
                 motor_targets(m, io, e, nm)
-            external_forces(m, s, w, e, nb, nr, h)
-            joint_torques(m, s, io, w, e, nb, h)
-            articulated_body(m, w, e, nb, self.floating)
+            self.accelerations(e, m, s, io, w, h)
             kept = self.integrate_step(e, m, s, w, h)
         return kept
 
@@ -100,9 +99,20 @@ class RigidBodies:
         return fresh
 
     @ti.func
+    def accelerations(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), h):
+        """Scratch qdd and a of the step from the current kinematics: external forces, joint
+        torques, ABA; solved a second time when it crosses a stop that was not engaged
+        (kernels/actuators.py catch_crossing_stops). One call site, so ABA is compiled once."""
+        nb, nr = ti.static(self.nb, self.nr)
+        external_forces(m, s, w, e, nb, nr, h)
+        joint_torques(m, s, io, w, e, nb, h)
+        for solve in range(2):
+            articulated_body(m, w, e, nb, self.floating)
+            if solve == 1 or catch_crossing_stops(m, s, w, e, nb, h) == 0:
+                break
+
+    @ti.func
     def dynamics(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), h):
         """The accelerations of the current state and io.target (no integration)."""
         forward_kinematics(m, s, w, e, self.nb)
-        external_forces(m, s, w, e, self.nb, self.nr, h)
-        joint_torques(m, s, io, w, e, self.nb, h)
-        articulated_body(m, w, e, self.nb, self.floating)
+        self.accelerations(e, m, s, io, w, h)

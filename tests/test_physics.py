@@ -172,3 +172,18 @@ def test_twowheeled_tracks_a_slow_wheel_command_at_every_step():
         x = sim.snapshot()["qd"][:, 1:] / 12.0
         assert x[:, 0] == pytest.approx([-0.05, 0.02, 0.3], abs=0.002)
         assert np.array_equal(x[:, 0], x[:, 1])                  # mirror-symmetric
+
+
+def test_a_fast_joint_is_caught_by_its_stop_within_the_step():
+    """A rod driven by a velocity motor (20 rad/s, cap 5 N m) into its stop at 0.5 rad, at a 5 ms
+    step: a stop that engaged only once crossed let it 0.012 rad past (measured); engaged on the
+    step's solution (kernels/actuators.py catch_crossing_stops) it goes 0.0006 rad past, and it
+    then rests where the stop spring balances the motor's torque cap, cap / limit_k."""
+    sim = ts.Simulation("stop", envs=2, controller="constant",
+                        params={"u": [1.0, -1.0], "gravity": 0.0, "dt": 0.01, "substeps": 2})
+    out = sim.run(seconds=2.0, record=("joints",))
+    q = out["q"][:, :, 0]
+    assert np.abs(q).max(axis=0) == pytest.approx([0.5, 0.5], abs=2e-3)    # free run: 0.5 + 0.1 before
+    rest = 5.0 / float(sim.params["limit_k"][0])                            # cap / limit_k = 2.5e-4 rad
+    assert np.abs(q[-1]) - 0.5 == pytest.approx([rest, rest], rel=1e-6)
+    assert np.array_equal(q[:, 0], -q[:, 1])                              # mirror-symmetric
