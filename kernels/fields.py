@@ -28,34 +28,39 @@ class Group:
 class EnvLoop:
     """How the one parallel loop maps its iterations to envs.
 
-    Taichi 1.7.4 splits a CPU range-for at compile time into one contiguous chunk per thread,
-    of at least 512 iterations (make_cpu_multithreaded_range_for.cpp); a plain loop over
-    E < 1024 envs would run on one thread. So on CPU the loop runs over threads * chunk
-    iterations and thread t's chunk covers the contiguous env block [t*B, (t+1)*B) with
-    B = ceil(E/threads) (contiguous, so threads do not write to the same cache lines);
-    iterations past the block map to `envs` and do nothing. Each env is handled by exactly
-    one iteration. On GPU: iteration i is env i."""
+    Fields are allocated for `capacity` envs (a compiled shape serves every batch of up to
+    that many: taichi_so/simulation.py capacity); a launch runs the first n_envs of them, a
+    kernel argument. Taichi 1.7.4 splits a CPU range-for at compile time into one contiguous
+    chunk per thread, of at least 512 iterations (make_cpu_multithreaded_range_for.cpp); a
+    plain loop over E < 1024 envs would run on one thread. So on CPU the loop runs over
+    threads * chunk iterations (chunk fixed at compile time, enough for the capacity) and thread
+    t's chunk covers the contiguous env block [t*B, (t+1)*B) with B = ceil(n_envs/threads)
+    (contiguous, so threads do not write to the same cache lines); iterations past the block
+    map to `capacity` and do nothing. Each env is handled by exactly one iteration. On GPU:
+    iteration i is env i."""
 
     MIN_CHUNK = 512
 
-    def __init__(self, envs, gpu=False):
-        self.envs = int(envs)
+    def __init__(self, capacity, gpu=False):
+        self.capacity = int(capacity)
         self.threads = 1 if gpu else max(1, int(ti.lang.impl.current_cfg().cpu_max_num_threads))
-        self.block = -(-self.envs // self.threads)
-        self.chunk = self.envs if gpu else max(self.MIN_CHUNK, self.block)
+        self.chunk = self.capacity if gpu else max(self.MIN_CHUNK, -(-self.capacity // self.threads))
         self.iterations = self.threads * self.chunk
 
     @ti.func
-    def env(self, i):
+    def env(self, i, n_envs):
+        """The env of iteration i, or `capacity` (nothing to do) for an iteration past the block."""
+        block = (n_envs + self.threads - 1) // self.threads
         local = i % self.chunk
-        e = (i // self.chunk) * self.block + local
-        if local >= self.block:
-            e = self.envs
-        return ti.min(e, self.envs)
+        e = (i // self.chunk) * block + local
+        if local >= block or e >= n_envs:
+            e = self.capacity
+        return e
 
 
 class Allocator:
-    """Places fields with a leading env axis into one SNode tree (`finalize` builds it)."""
+    """Places fields with a leading env axis of `envs` (the capacity) into one SNode tree
+    (`finalize` builds it)."""
 
     def __init__(self, envs, env_fastest=False):
         self.envs = envs

@@ -54,7 +54,7 @@ class Replayer:
     @ti.kernel
     def run(self, nt: ti.i32):
         for it in range(self.loop.iterations):          # the only parallel loop: one env per iteration
-            e = self.loop.env(it)
+            e = self.loop.env(it, self.envs)
             for t in range(nt if e < self.envs else 0):
                 for j in range(self.ns):
                     self.io.x[e, j] = self.x_in[e, t, j]

@@ -4,7 +4,9 @@ Per control step and env (serial inside the env's thread): the plant's control s
 controller and the plant's own dynamics: kernels/rigid_bodies.py, or kernels/map_world.py for
 a map world), then the step counter, the divergence check (an env with a non-finite state or
 motor output is frozen), recording.
-The only parallel loop is over envs, and nothing in it writes another env's data.
+The only parallel loop is over envs, and nothing in it writes another env's data. Fields hold
+`capacity` envs; each launch runs the batch's first n_envs (a kernel argument), so one compiled
+engine serves every batch size up to its capacity.
 """
 import taichi as ti
 
@@ -23,7 +25,7 @@ class Engine:
         self.ctrl = controller
         self.floating = bool(floating)
         self.m, self.s, self.io, self.w = fields.model, fields.state, fields.io, fields.scratch
-        self.envs, self.nb, self.ns, self.nm, self.nr = fields.envs, fields.nb, fields.ns, fields.nm, fields.nr
+        self.capacity, self.nb, self.ns, self.nm, self.nr = fields.envs, fields.nb, fields.ns, fields.nm, fields.nr
         base, self.n_rec_base = arrays.record_offsets(self.nb, self.ns, self.nm)   # controller channels follow
         for name, offset, _ in base:                 # record row offsets (compile-time constants): rec_q, ...
             setattr(self, "rec_" + name, offset)
@@ -79,26 +81,27 @@ class Engine:
                 slot += 1
 
     @ti.kernel
-    def advance(self, n_ctrl: ti.i32, n_sub: ti.i32, dt: ti.f64, step0: ti.i32, record_every: ti.i32):
+    def advance(self, n_ctrl: ti.i32, n_sub: ti.i32, dt: ti.f64, step0: ti.i32, record_every: ti.i32,
+                n_envs: ti.i32):
         for i in range(self.loop.iterations):          # the only parallel loop: one env per iteration
-            e = self.loop.env(i)
-            if e < self.envs:
+            e = self.loop.env(i, n_envs)
+            if e < n_envs:
                 self.advance_env(e, self.m, self.s, self.io, self.w, n_ctrl, n_sub, dt, step0, record_every)
 
     @ti.kernel
-    def observe(self):
+    def observe(self, n_envs: ti.i32):
         """io.x and io.reward of the current state as the next control step will sense them
         (nothing of the state changes): what an RL interface returns between launches."""
         for i in range(self.loop.iterations):
-            e = self.loop.env(i)
-            if e < self.envs:
+            e = self.loop.env(i, n_envs)
+            if e < n_envs:
                 self.plant.observe(e, self.m, self.s, self.io, self.w)
 
     @ti.kernel
-    def accelerations(self, h: ti.f64):
+    def accelerations(self, h: ti.f64, n_envs: ti.i32):
         """qdd and the base acceleration for the current state and io.target, without integrating
         (scratch a[e, 0] and qdd); for tests against independent dynamics."""
         for i in range(self.loop.iterations):
-            e = self.loop.env(i)
-            if e < self.envs:
+            e = self.loop.env(i, n_envs)
+            if e < n_envs:
                 self.plant.dynamics(e, self.m, self.s, self.io, self.w, h)

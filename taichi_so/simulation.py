@@ -37,6 +37,15 @@ STATE_FIELDS = arrays.STATE_ARRAYS
 IO_FIELDS = arrays.IO_SNAPSHOT
 MAX_STEPS_PER_LAUNCH = 5000
 MAX_RECORD_DOUBLES = 4_000_000
+CAPACITY_STEP = 64
+
+
+def capacity(envs: int) -> int:
+    """The env count a batch is compiled for: envs rounded up to a multiple of CAPACITY_STEP.
+    A Taichi kernel bakes its fields' shapes in, so every compiled shape costs seconds; batches
+    of 1 to 64 envs share one, and so on. The padding envs are never run (each launch runs the
+    first `envs`) and cost only their memory."""
+    return CAPACITY_STEP * -(-int(envs) // CAPACITY_STEP)
 
 
 def env_seeds(seed, envs):
@@ -206,13 +215,13 @@ class Simulation:
         while done < steps:
             n = min(steps - done, self._slots * k if k else MAX_STEPS_PER_LAUNCH)
             step0 = self._step
-            self._engine.advance(n, self.substeps, self.dt, step0, k)
+            self._engine.advance(n, self.substeps, self.dt, step0, k, self.envs)
             self._step += n
             done += n
             if k:
                 nrec = (step0 + n) // k - step0 // k
                 if nrec:
-                    rows.append(self.fields.io.rec.to_numpy()[:, :nrec])
+                    rows.append(self.fields.io.rec.to_numpy()[:self.envs, :nrec])
                     first = (step0 // k + 1) * k
                     times.append((first + k * np.arange(nrec)) * self.dt)
             self._check_divergence()
@@ -221,7 +230,7 @@ class Simulation:
         return self._assemble(rows, times, record)
 
     def _check_divergence(self):
-        frozen, at = transfer.read([self.fields.state.frozen, self.fields.state.diverged_step])
+        frozen, at = self._read([self.fields.state.frozen, self.fields.state.diverged_step])
         if not frozen.any():
             return
         for e in np.nonzero(frozen)[0]:
@@ -257,9 +266,13 @@ class Simulation:
 
     def _capture(self) -> dict:
         fields = self._state_fields()
-        snap = dict(zip(fields, transfer.read(fields.values())))
+        snap = dict(zip(fields, self._read(fields.values())))
         snap["time_step"] = np.array(self._step, dtype=np.int64)
         return snap
+
+    def _read(self, fields) -> list:
+        """Per-env fields as numpy arrays of this batch's envs (the compiled capacity may be larger)."""
+        return [a[:self.envs] for a in transfer.read(fields)]
 
     def _write_state(self, snap):
         with transfer.batch():
@@ -278,9 +291,9 @@ class Simulation:
             raise SnapshotError(f"{source}: missing field '{missing[0]}'")
         for name, f in fields.items():
             a = np.asarray(snap[name])
-            if a.shape != transfer.shape_of(f):
-                raise SnapshotError(f"{source}: field '{name}' has shape {a.shape}; this simulation needs "
-                                    f"{transfer.shape_of(f)}")
+            want = (self.envs,) + transfer.shape_of(f)[1:]
+            if a.shape != want:
+                raise SnapshotError(f"{source}: field '{name}' has shape {a.shape}; this simulation needs {want}")
         self._activate()
         self._write_state(snap)
         self._step = int(snap["time_step"])
@@ -366,16 +379,16 @@ class Simulation:
         base origin, as a fixed point) and joint accelerations (E x NB) of the current state,
         without integrating (h sets the implicit servo terms)."""
         self._activate()
-        self._engine.accelerations(h)
-        a, qdd = transfer.read([self.fields.scratch.a, self.fields.scratch.qdd])
+        self._engine.accelerations(h, self.envs)
+        a, qdd = self._read([self.fields.scratch.a, self.fields.scratch.qdd])
         return a[:, 0], qdd
 
     def observe(self):
         """(x (E x ns), reward (E,)): the sensors and the reward channel of the current state as
         the next control step will read them (its noise included); the state is not changed."""
         self._activate()
-        self._engine.observe()
-        return transfer.read([self.fields.io.x, self.fields.io.reward])
+        self._engine.observe(self.envs)
+        return self._read([self.fields.io.x, self.fields.io.reward])
 
     def set_action(self, a):
         """The motor commands (E x nm) an `external` controller applies from the next control step on."""
@@ -399,7 +412,7 @@ class Simulation:
     def body_poses(self):
         """World rotation (E x NB x 3 x 3) and origin (E x NB x 3) of every segment now."""
         self.accelerations(0.0)
-        base, R, p = transfer.read([self.fields.state.base_pos, self.fields.scratch.R, self.fields.scratch.p])
+        base, R, p = self._read([self.fields.state.base_pos, self.fields.scratch.R, self.fields.scratch.p])
         return R, p + base[:, None, :]          # the kernels work relative to the base
 
     def contact_points(self):
@@ -435,13 +448,14 @@ def _engine_for(m, controller, envs, layout):
 
     n_channels = sum(int(np.prod(s)) for _, _, s in layout)
     env_fastest = runtime.info()["arch"] not in ("x64", "arm64")
-    key = (envs, m.nb, m.nc, m.ns, m.nm, m.nr, bool(m.floating), n_channels, controller.kernel_key(), env_fastest,
+    cap = capacity(envs)
+    key = (cap, m.nb, m.nc, m.ns, m.nm, m.nr, bool(m.floating), n_channels, controller.kernel_key(), env_fastest,
            m.map_n, m.reward_kind, m.reward_seg)
     pool = _POOL.get(key)
     if pool is None:
-        slots = int(max(1, min(512, MAX_RECORD_DOUBLES // max(1, envs * n_channels))))
+        slots = int(max(1, min(512, MAX_RECORD_DOUBLES // max(1, cap * n_channels))))
         kernel = controller.make_kernel(m.ns, m.nm)
-        fields = Fields(envs, m.nb, m.nc, m.ns, m.nm, m.nr, slots, n_channels, env_fastest=env_fastest,
+        fields = Fields(cap, m.nb, m.nc, m.ns, m.nm, m.nr, slots, n_channels, env_fastest=env_fastest,
                         extra=kernel.allocate, map_n=m.map_n)
         engine = Engine(fields, kernel, m.floating, map_n=m.map_n, reward_kind=m.reward_kind,
                         reward_seg=m.reward_seg)

@@ -22,8 +22,10 @@ def test_same_seed_gives_identical_state_bytes():
     assert state_hash(c.snapshot()) != state_hash(a.snapshot())
 
 
-def test_env_k_identical_in_batch_of_1_and_64():
-    E, k = 64, 37
+def test_env_k_identical_in_batch_of_1_and_65():
+    """Env k alone and in a batch of 65: two compiled capacities (64 and 128 envs,
+    taichi_so/simulation.py capacity) and two env-to-thread maps."""
+    E, k = 65, 37
     sizes = np.linspace(1.0, 1.2, E)
     big = ts.Simulation("twowheeled", envs=E, seed=3, controller="so2", params={**NOISY, "wheel_size": sizes})
     one = ts.Simulation("twowheeled", envs=1, seed=ts.env_seeds(3, E)[k:k + 1], controller="so2",
@@ -91,3 +93,16 @@ def test_snapshot_restore_run_equals_uninterrupted(tmp_path):
         assert np.array_equal(full[k], again[k])
         assert np.array_equal(full[k], loaded[k])
     assert state_hash(a.snapshot()) == state_hash(b.snapshot())
+
+
+def test_padding_envs_of_the_compiled_capacity_are_never_run():
+    """A batch of 3 envs runs in fields compiled for 64 (one compile serves 1 to 64 envs); the
+    61 padding envs are never stepped, and nothing of them reaches the user."""
+    from taichi_so.simulation import capacity
+
+    sim = ts.Simulation("twowheeled", envs=3, seed=4, controller="so2", params=NOISY)
+    out = sim.run(steps=10, record_every=5)
+    steps = sim.fields.state.step.to_numpy()
+    assert capacity(3) == 64 and capacity(64) == 64 and capacity(65) == 128
+    assert steps.shape == (64,) and np.all(steps[:3] == 10) and np.all(steps[3:] == 0)
+    assert out["base_pos"].shape == (2, 3, 3) and sim.snapshot()["q"].shape[0] == 3
