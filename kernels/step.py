@@ -89,6 +89,14 @@ class Engine:
                 self.advance_env(e, self.m, self.s, self.io, self.w, n_ctrl, n_sub, dt, step0, record_every)
 
     @ti.kernel
+    def read_record(self, out: ti.types.ndarray(dtype=ti.f64, ndim=3), n_envs: ti.i32, n_rows: ti.i32):
+        """The first n_rows record rows of the first n_envs envs into out (n_envs x n_rows x
+        channels): only what the run recorded crosses to the host, not the whole buffer."""
+        for e, t in ti.ndrange(n_envs, n_rows):
+            for c in range(out.shape[2]):
+                out[e, t, c] = self.io.rec[e, t, c]
+
+    @ti.kernel
     def observe(self, n_envs: ti.i32):
         """io.x and io.reward of the current state as the next control step will sense them
         (nothing of the state changes): what an RL interface returns between launches."""

@@ -221,7 +221,9 @@ class Simulation:
             if k:
                 nrec = (step0 + n) // k - step0 // k
                 if nrec:
-                    rows.append(self.fields.io.rec.to_numpy()[:self.envs, :nrec])
+                    block = np.empty((self.envs, nrec, self.fields.io.rec.shape[2]))
+                    self._engine.read_record(block, self.envs, nrec)
+                    rows.append(block)
                     first = (step0 // k + 1) * k
                     times.append((first + k * np.arange(nrec)) * self.dt)
             self._check_divergence()
