@@ -66,13 +66,14 @@ plastic (body_*); the paper's ground ("Env Normal") is the run params ground_rou
 ground_slip 0, ground_hardness 10, ground_elasticity 0.95.
 
 Run settings (RUN_DEFAULTS): LPZRobots' humanoid sims step 0.01 s with controlinterval 2, i.e.
-dt = 0.02, and substeps 10 (h = 2 ms). Against a 0.05 ms reference (tests/test_convergence.py)
-the hanging height agrees within 1 mm and the Braitenberg man (c = -1.2, s4avg 15) keeps its
-period (1.06 s) with its amplitude within 15 % up to 5 ms (0.614 at 2 ms, 0.643 at 5 ms against
-0.580), but at 5 ms random commands drive a joint 0.22 rad past its stop (tests/test_humanoid.py
-allows 0.05): a stop engages only once crossed, and a joint at ~20 rad/s crosses 0.1 rad in one
-5 ms step. 2 ms passes both. The momentum projection (docs/physics.md, "Momentum") is what keeps
-the free-floating robot from spinning up and diverging at 4-5 ms.
+dt = 0.02, and substeps 4 (h = 5 ms). Against a 0.05 ms reference (tests/test_convergence.py)
+at 5 ms the hanging height agrees within 0.04 mm and the Braitenberg man (c = -1.2, s4avg 15)
+keeps its running mode (autocorrelation 0.84 > 0.8), its period (1.06 s) and its amplitude
+within 15 % (0.647 against 0.594). Random commands drive no joint more than 0.007 rad past its
+stop (tests/test_humanoid.py allows 0.05): a stop acts within the step that would cross it
+(docs/physics.md, "Joint stops that act within the step"); before it did, a joint went 0.18 rad
+past at 5 ms and the default was 2 ms. The momentum projection (docs/physics.md, "Momentum") is
+what keeps the free-floating robot from spinning up and diverging at 4-5 ms.
 The paper's Fig. 1 also averages the sensors over s4avg = 15 control steps, a controller setting.
 """
 import numpy as np
@@ -82,7 +83,7 @@ from taichi_so.params import Param
 
 NAME = "humanoid"
 DOC = __doc__
-RUN_DEFAULTS = {"dt": 0.02, "substeps": 10}
+RUN_DEFAULTS = {"dt": 0.02, "substeps": 4}    # physics step 5 ms, the largest converged one
 
 PI = np.pi
 
