@@ -585,3 +585,17 @@ def make(spec) -> Controller:
             raise ParamError(f"controller: unknown controller '{spec}'; allowed: {', '.join(sorted(CONTROLLERS))}")
         return CONTROLLERS[spec]()
     raise ParamError(f"controller: must be a name ({', '.join(sorted(CONTROLLERS))}) or a Controller instance")
+
+
+def rebuild(desc: dict, where: str = "controller") -> Controller:
+    """The controller whose describe() gave `desc` (Simulation.load): its class, a fixed C and h
+    where it had them, and an external controller's inner one."""
+    name = desc.get("name") if isinstance(desc, dict) else None
+    if name not in CONTROLLERS:
+        raise ParamError(f"{where}: unknown controller '{name}'; allowed: {', '.join(sorted(CONTROLLERS))}")
+    cls = CONTROLLERS[name]
+    if cls is External:
+        inner = desc.get("inner")
+        return External(None if inner is None else rebuild(inner, where))
+    kwargs = {k: np.asarray(desc[k]) for k in ("C", "h") if k in desc}
+    return cls(**kwargs)

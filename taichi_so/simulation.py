@@ -363,13 +363,10 @@ class Simulation:
         """Rebuild a Simulation from `save`'s file and restore its state."""
         path = os.fspath(path)
         d, cfg = read_npz(path, "snapshot file")
-        ccfg = cfg.get("controller", {})
-        name = ccfg.get("name")
-        if name not in ctl.CONTROLLERS:
-            raise SnapshotError(f"{path}: unknown controller '{name}'")
-        cls_ = ctl.CONTROLLERS[name]
-        kwargs = {k: np.asarray(ccfg[k]) for k in ("C", "h") if k in ccfg}
-        controller = cls_(**kwargs) if kwargs else cls_()
+        try:
+            controller = ctl.rebuild(cfg.get("controller", {}), where=path)
+        except ParamError as err:
+            raise SnapshotError(str(err)) from None
         params = {k[6:]: v for k, v in d.items() if k.startswith("param/")}
         sim = cls(cfg["body"], envs=int(cfg["envs"]), seed=np.asarray(cfg["seed"]), controller=controller,
                   params=params)

@@ -112,3 +112,17 @@ def test_bad_actions_and_missing_gymnasium_are_one_line(env, monkeypatch):
     with pytest.raises(ParamError, match=r"pip install 'taichi-so\[gym\]'"):
         tsgym.make_vec("twowheeled", 1)
     assert ts is not None
+
+
+def test_an_external_controller_with_an_inner_rule_saves_and_loads(taichi, tmp_path):
+    """Simulation.load rebuilds the inner controller too (it once came back without one)."""
+    from taichi_so.controllers import External
+
+    sim = ts.Simulation("twowheeled", envs=2, controller=External(inner="so2"))
+    sim.run(steps=50, record=())
+    sim.save(tmp_path / "x.npz")
+    back = ts.Simulation.load(tmp_path / "x.npz")
+    assert back.controller.name == "external" and back.controller.inner.name == "so2"
+    a, b = sim.run(steps=50, record=("base",)), back.run(steps=50, record=("base",))
+    assert np.abs(a["base_pos"][-1] - a["base_pos"][0]).max() > 1e-3          # it moved
+    assert np.array_equal(a["base_pos"], b["base_pos"])
