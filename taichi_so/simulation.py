@@ -441,7 +441,8 @@ _POOL: dict = {}
 
 def _engine_for(m, controller, envs, layout):
     """A compiled engine for this batch shape, shared by every Simulation of the same shape in
-    the process: a Taichi kernel bakes its fields' shapes in, so a new engine costs a compile."""
+    the process: a Taichi kernel bakes its fields' shapes in, so a new engine costs a compile.
+    The shape counts capacity(envs) envs, not envs: batches within one band of 64 share it."""
     from .kernels.fields import Fields
     from .kernels.step import Engine
 
