@@ -66,14 +66,20 @@ plastic (body_*); the paper's ground ("Env Normal") is the run params ground_rou
 ground_slip 0, ground_hardness 10, ground_elasticity 0.95.
 
 Run settings (RUN_DEFAULTS): LPZRobots' humanoid sims step 0.01 s with controlinterval 2, i.e.
-dt = 0.02, and substeps 4 (h = 5 ms). Against a 0.05 ms reference (tests/test_convergence.py)
-at 5 ms the hanging height agrees within 0.04 mm and the Braitenberg man (c = -1.2, s4avg 15)
-keeps its running mode (autocorrelation 0.84 > 0.8), its period (1.06 s) and its amplitude
-within 15 % (0.647 against 0.594). Random commands drive no joint more than 0.007 rad past its
-stop (tests/test_humanoid.py allows 0.05): a stop acts within the step that would cross it
+dt = 0.02, and substeps 8 (h = 2.5 ms), the largest step of those tried (2, 2.5, 3.3, 4, 5 ms)
+at which every behaviour test passes. Against a 0.05 ms reference (tests/test_convergence.py) at
+2.5 ms the hanging height agrees within 0.03 mm and the Braitenberg man (c = -1.2, s4avg 15)
+keeps its running mode (autocorrelation 0.90), its period (1.06 s) and its amplitude (0.602
+against 0.594); random commands drive no joint more than 0.005 rad past its stop
+(tests/test_humanoid.py allows 0.05). A stop acts within the step that would cross it
 (docs/physics.md, "Joint stops that act within the step"); before it did, a joint went 0.18 rad
-past at 5 ms and the default was 2 ms. The momentum projection (docs/physics.md, "Momentum") is
-what keeps the free-floating robot from spinning up and diverging at 4-5 ms.
+past at 5 ms and the default was 2 ms. Larger steps pass the convergence tolerances (up to 5 ms)
+but not every behaviour test: at 3.3 and 4 ms the shoulder servo exceeds its desired rate in the
+step before it arrives by more than the 2 % tests/test_humanoid.py allows (4 ms: 3.7 %), at 5 ms one of the two seeds
+of the Sect. 7.3 smoke test no longer starts in the running pattern; Fig. 1 keeps the pattern in
+16/16 seeds at 2 and 2.5 ms, 15 at 3.3 and 4 ms, 14 at 5 ms (docs/humanoid.md).
+The momentum projection (docs/physics.md, "Momentum") is what keeps the free-floating robot from
+spinning up and diverging at 4-5 ms.
 The paper's Fig. 1 also averages the sensors over s4avg = 15 control steps, a controller setting.
 """
 import numpy as np
@@ -83,7 +89,7 @@ from taichi_so.params import Param
 
 NAME = "humanoid"
 DOC = __doc__
-RUN_DEFAULTS = {"dt": 0.02, "substeps": 4}    # physics step 5 ms, the largest converged one
+RUN_DEFAULTS = {"dt": 0.02, "substeps": 8}    # physics step 2.5 ms (see "Run settings")
 
 PI = np.pi
 

@@ -209,7 +209,9 @@ def test_fig1_braitenberg_man_smoke(tmp_path):
     run, rest = res["by_c"]["-1.2"]["hang"], res["by_c"]["0.6"]["hang"]
     assert run["amplitude"] > _modes.RUNNING["amplitude"] and 0.5 < run["period"] < 2.0
     assert rest["rest"] == 2 and rest["amplitude"] < _modes.REST
-    assert not res["diverged"] and res["setting"]["substeps"] * 0.002 == pytest.approx(res["setting"]["dt"])
+    from taichi_so.bodies.humanoid import RUN_DEFAULTS     # it runs at the body's default step
+    step = RUN_DEFAULTS["dt"] / RUN_DEFAULTS["substeps"]
+    assert not res["diverged"] and res["setting"]["dt"] / res["setting"]["substeps"] == pytest.approx(step)
 
 
 def test_running_pattern_reads_phases_and_periods_of_synthetic_signals():

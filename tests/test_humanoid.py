@@ -1,8 +1,8 @@
 """HUMANOID (bodies/humanoid.py): structure, exact mirror symmetry, rest on the bungee,
 servo response, stability under random commands, and the Braitenberg man (paper Sect. 3.2).
 
-Runs use the body's RUN_DEFAULTS, dt = 0.02 (LPZRobots: step 0.01 x controlinterval 2) and 4
-substeps (h = 5 ms; its convergence is tests/test_convergence.py's).
+Runs use the body's RUN_DEFAULTS, dt = 0.02 (LPZRobots: step 0.01 x controlinterval 2) and 8
+substeps (h = 2.5 ms; its convergence is tests/test_convergence.py's).
 Two batch shapes are compiled: the bungee body and the fixed-trunk body, each with 2 envs and
 the "fixed" controller.
 """
@@ -220,8 +220,8 @@ def _descends(parent, k, b):
 def _random_run(seconds):
     rng = np.random.default_rng(5)
     C = rng.normal(size=(2, 17, 17)) * 0.5
-    # at the 0.5 ms step this test was written for: worst excursion 0.004 rad (0.007 at the 5 ms
-    # default, where a stop that engaged only once crossed let a joint 0.18 rad past; docs/physics.md)
+    # at the 0.5 ms step this test was written for: worst excursion 0.004 rad (0.007 at 5 ms, where
+    # a stop that engaged only once crossed let a joint 0.18 rad past; docs/physics.md)
     sim = ts.Simulation("humanoid", envs=2, seed=11, controller=Linear(C=C),
                         params={**RUN, "substeps": 40, "noise": 0.3})
     lo, hi = sim.model.arrays["limit_lo"][0, 1:], sim.model.arrays["limit_hi"][0, 1:]
