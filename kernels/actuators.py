@@ -32,6 +32,14 @@ def motor_targets(m: ti.template(), io: ti.template(), e, nm: ti.template()):
 
 
 @ti.func
+def stop_law(m: ti.template(), e, q_pred, qd, stop, h):
+    """(tau~, dimp) of an engaged joint stop at angle `stop`: the spring limit_k and damper
+    limit_c, implicit like every joint law here."""
+    kl, cl = m.limit_k[e], m.limit_c[e]
+    return -kl * (q_pred - stop) - cl * qd, h * cl + h * h * kl
+
+
+@ti.func
 def joint_torques(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), e,
                   nb: ti.template(), h):
     for b in range(1, nb):
@@ -43,16 +51,14 @@ def joint_torques(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.t
             tau += -k * (q + h * qd - m.spring_q0[e, b]) - c * qd
             dimp += h * c + h * h * k
         if m.has_limit[b] != 0:
-            # a stop engages when the step's predicted position q + h qd is past it, so a fast
-            # joint is caught in the step that would cross it, not one step later
-            kl, cl = m.limit_k[e], m.limit_c[e]
+            # a stop engages when the step's predicted position q + h qd is past it (and, caught
+            # after ABA, when the step's solution crosses it: catch_crossing_stops)
             q_pred = q + h * qd
-            if q_pred < m.limit_lo[e, b]:
-                tau += -kl * (q_pred - m.limit_lo[e, b]) - cl * qd
-                dimp += h * cl + h * h * kl
-            elif q_pred > m.limit_hi[e, b]:
-                tau += -kl * (q_pred - m.limit_hi[e, b]) - cl * qd
-                dimp += h * cl + h * h * kl
+            lo, hi = m.limit_lo[e, b], m.limit_hi[e, b]
+            if q_pred < lo or q_pred > hi:
+                t, d = stop_law(m, e, q_pred, qd, lo if q_pred < lo else hi, h)
+                tau += t
+                dimp += d
         at = m.act_type[b]
         if at != 0:
             target = io.target[e, b]
@@ -98,9 +104,8 @@ def catch_crossing_stops(m: ti.template(), s: ti.template(), w: ti.template(), e
             if lo <= q_pred and q_pred <= hi:
                 q_new = q + h * (qd + h * w.qdd[e, b])
                 if q_new < lo or q_new > hi:
-                    kl, cl = m.limit_k[e], m.limit_c[e]
-                    stop = lo if q_new < lo else hi
-                    w.tau[e, b] = w.tau[e, b] - kl * (q_pred - stop) - cl * qd
-                    w.dimp[e, b] = w.dimp[e, b] + h * cl + h * h * kl
+                    t, d = stop_law(m, e, q_pred, qd, lo if q_new < lo else hi, h)
+                    w.tau[e, b] = w.tau[e, b] + t
+                    w.dimp[e, b] = w.dimp[e, b] + d
                     caught = 1
     return caught
