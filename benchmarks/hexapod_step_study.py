@@ -35,17 +35,18 @@ REFERENCE = 5e-5
 STEPS = (2.5e-4, 5e-4, 1e-3, 2e-3, 2.5e-3, 1 / 300, 5e-3, 1e-2)
 REPRODUCIBLE = 0.003
 TOLERANCE = 0.01
+DT, EVERY = 0.01, 10          # control period [s]; one recorded row per EVERY control steps
 
 
 def gait_heights(h, phases, seconds, start=2.0, params=None):
     """Mean trunk height of each gait (one env per phase step) at physics step h."""
     import taichi_so as ts
-    p = dict(amplitude=0.3, frequency=0.5, phase=phases, dt=0.01, substeps=int(round(0.01 / h)), **(params or {}))
+    p = dict(amplitude=0.3, frequency=0.5, phase=phases, dt=DT, substeps=int(round(DT / h)), **(params or {}))
     sim = ts.Simulation("hexapod", envs=len(phases), controller="sine", params=p)
     t = time.perf_counter()
-    out = sim.run(seconds=seconds, record=("base",), record_every=10)
+    out = sim.run(seconds=seconds, record=("base",), record_every=EVERY)
     wall = time.perf_counter() - t
-    z = out["base_pos"][int(round(start / 0.1)):, :, 2]
+    z = out["base_pos"][int(round(start / (EVERY * DT))):, :, 2]
     return z.mean(0), wall, len(sim.diverged)
 
 
@@ -84,9 +85,23 @@ def main(argv=None):
         phases, seconds, start, references, steps = np.linspace(0.25, 2.5, a.gaits), 10.0, 2.0, REFERENCES, STEPS
         if a.steps:
             steps = tuple(a.steps)
+    if a.gaits < 1:
+        ap.error(f"--gaits must be at least 1, got {a.gaits}")
+    for h in steps:
+        if not (h > 0 and abs(DT / h - round(DT / h)) < 1e-9 * DT / h):
+            ap.error(f"--steps: each step must divide the control period {DT:g} s (0.01 / n), got {h:g}")
+    if not isinstance(a.params, dict):
+        ap.error(f"--params must be a JSON object of run parameters, got {a.params!r}")
+    for k in ("dt", "substeps", "amplitude", "frequency", "phase"):
+        if k in a.params:
+            ap.error(f"--params: '{k}' is set by the study (the step by --steps, the gait by its definition)")
     print(f"HEXAPOD, {len(phases)} gaits (phase steps {phases[0]:g}..{phases[-1]:g} rad), mean trunk height "
           f"[m] from {start:g} s to {seconds:g} s, per physics step:")
-    rows, spread, keep, table = study(phases, seconds, steps, references, start, a.params)
+    from taichi_so.errors import ParamError
+    try:
+        rows, spread, keep, table = study(phases, seconds, steps, references, start, a.params)
+    except ParamError as err:
+        ap.error(str(err))
     print(f"\nreproducible gaits (references within {REPRODUCIBLE * 1e3:g} mm): {int(keep.sum())} of {len(phases)}: "
           + ", ".join(f"{p:.2f}" for p in phases[keep]) + " rad")
     print(f"references' spread per gait [mm]: " + " ".join(f"{s * 1e3:.1f}" for s in spread))
