@@ -17,6 +17,7 @@ under a change that is tiny on the scale of the physics. The script therefore se
     python benchmarks/hexapod_step_study.py               # -> benchmarks/out/hexapod_step_study.json
     python benchmarks/hexapod_step_study.py --quick       # 4 gaits, 2 s, two steps (smoke test)
     python benchmarks/hexapod_step_study.py --params '{"momentum_projection": 0}' --out x.json
+    python benchmarks/hexapod_step_study.py --engine mujoco --out x.json   # the MJCF export in MuJoCo
 """
 from __future__ import annotations
 
@@ -50,10 +51,23 @@ def gait_heights(h, phases, seconds, start=2.0, params=None):
     return z.mean(0), wall, len(sim.diverged)
 
 
-def study(phases, seconds, steps, references, start, params=None):
+def mujoco_gait_heights(h, phases, seconds, start=2.0, params=None):
+    """The same gaits of the MJCF export in MuJoCo (benchmarks/mujoco_rollout.py gait_heights, 2 threads)."""
+    import sys
+    sys.path.insert(0, str(HERE))
+    import mujoco_rollout
+    return mujoco_rollout.gait_heights(h, phases, seconds, start, threads=2, params=params)
+
+
+ENGINES = {"taichi-so": gait_heights, "mujoco": mujoco_gait_heights}
+
+
+def study(phases, seconds, steps, references, start, params=None, engine="taichi-so"):
+    """({step: row}, the references' spread per gait, the reproducible-gait mask, the table of
+    errors per step against REFERENCE)."""
     rows = {}
     for h in sorted(set(references) | set(steps)):
-        z, wall, diverged = gait_heights(h, phases, seconds, start, params)
+        z, wall, diverged = ENGINES[engine](h, phases, seconds, start, params)
         rows[h] = dict(step=h, heights=z.tolist(), wall_seconds=wall, diverged=diverged)
         print(f"  {h * 1e3:7.3f} ms  {wall:6.1f} s  " + " ".join(f"{x:.3f}" for x in z), flush=True)
     ref = np.array(rows[REFERENCE]["heights"])
@@ -76,6 +90,8 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     ap.add_argument("--gaits", type=int, default=16, help="number of phase steps from 0.25 to 2.5 rad [16]")
     ap.add_argument("--steps", type=float, nargs="+", default=None, help="physics steps to compare [s] (default: 0.25 ms .. 10 ms)")
+    ap.add_argument("--engine", choices=sorted(ENGINES), default="taichi-so",
+                    help="whose physics: ours, or MuJoCo's on the MJCF export (needs the test extra)")
     ap.add_argument("--params", type=json.loads, default={}, help='more run parameters as JSON, e.g. \'{"momentum_projection": 0}\'')
     a = ap.parse_args(argv)
     if a.quick:
@@ -95,11 +111,16 @@ def main(argv=None):
     for k in ("dt", "substeps", "amplitude", "frequency", "phase"):
         if k in a.params:
             ap.error(f"--params: '{k}' is set by the study (the step by --steps, the gait by its definition)")
-    print(f"HEXAPOD, {len(phases)} gaits (phase steps {phases[0]:g}..{phases[-1]:g} rad), mean trunk height "
+    if a.engine == "mujoco":
+        try:
+            import mujoco  # noqa: F401
+        except ImportError:
+            ap.error("--engine mujoco needs MuJoCo: pip install -e '.[test]'")
+    print(f"HEXAPOD ({a.engine}), {len(phases)} gaits (phase steps {phases[0]:g}..{phases[-1]:g} rad), mean trunk height "
           f"[m] from {start:g} s to {seconds:g} s, per physics step:")
     from taichi_so.errors import ParamError
     try:
-        rows, spread, keep, table = study(phases, seconds, steps, references, start, a.params)
+        rows, spread, keep, table = study(phases, seconds, steps, references, start, a.params, a.engine)
     except ParamError as err:
         ap.error(str(err))
     print(f"\nreproducible gaits (references within {REPRODUCIBLE * 1e3:g} mm): {int(keep.sum())} of {len(phases)}: "
@@ -114,7 +135,7 @@ def main(argv=None):
               f"{f(r['worst'], '')} | {r['within']} of {n} |")
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(dict(date=datetime.date.today().isoformat(), phases=phases.tolist(), seconds=seconds,
+    tmp.write_text(json.dumps(dict(date=datetime.date.today().isoformat(), engine=a.engine, phases=phases.tolist(), seconds=seconds,
                                    references=list(references), reference=REFERENCE, reproducible=REPRODUCIBLE,
                                    tolerance=TOLERANCE, params=a.params, spread=spread.tolist(), reproducible_gaits=keep.tolist(),
                                    rows=list(rows.values()), table=table), indent=1))

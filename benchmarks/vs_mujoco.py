@@ -6,8 +6,9 @@ thread count: TWOWHEELED (1024 envs), HUMANOID hanging on its bungee (64) and HE
              a 20-step warm-up compiles, then run(seconds) is timed, continued until it lasted
              MIN_WALL seconds
   MuJoCo     the same bodies exported by taichi_so.mjcf, mujoco.rollout over as many envs with a
-             fixed open-loop command, at the largest timestep at which MuJoCo's own behaviour
-             metric agrees with MuJoCo at 0.25 ms (benchmarks/mujoco_rollout.py states the
+             fixed open-loop command, at the largest timestep at which MuJoCo passes the
+             behaviour tests that chose our defaults (tests/test_convergence.py's metrics and
+             tolerances), against MuJoCo at 0.25 ms (benchmarks/mujoco_rollout.py states the
              metrics, tolerances and contact settings)
 Columns: physics step, env-steps/s (envs x physics steps / wall s), aggregate real-time factor
 (RTF = envs x simulated s / wall s) and the ratio taichi-so RTF / MuJoCo RTF. A row whose cores
@@ -81,12 +82,13 @@ def main(argv=None):
               f"{t['rtf']:>8.4g}{mark(t):1} | {ratio:>8.3g}x")
         table.append(dict(body=b, taichi_rtf=o["rtf"], mujoco_rtf=t["rtf"], ratio=ratio))
     print(f"threads {a.threads}; taichi-so with ulr in the loop, MuJoCo open loop (no controller); "
-          "! = other processes shared the cores (a lower bound)")
+          "! = other processes shared the cores (a lower bound)\n")
+    mj.print_search(list(theirs.values()))
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
     tmp.write_text(json.dumps(dict(date=datetime.datetime.now().isoformat(timespec="seconds"), threads=a.threads,
                                    quick=a.quick, table=table, taichi=list(ours.values()),
-                                   mujoco=list(theirs.values())), indent=1))
+                                   mujoco=list(theirs.values())), indent=1, default=mj.plain))
     tmp.replace(a.out)
 
 
