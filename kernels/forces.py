@@ -19,10 +19,12 @@ h^2 kp on the ABA pivot. The run parameter contact_implicit (theta, 0..1) scales
 of this; theta = 0 is the explicit law.
 
 Positions are relative to the base origin (see kinematics); world heights add base_pos.
-Reads Scratch R, p, v, com_w, IA (the rigid inertias). Writes Scratch fext (external wrench
+Reads Scratch R, p, v, com_w, IA (the rigid inertias). Writes Scratch impeded (1 where IA
+now carries an impedance, so that kernels/momentum.py recomputes only those rigid inertias), fext (external wrench
 F0 about the base origin), pA = v x_f (I v) - fext (the bias force that starts the
 articulated-body backward pass) and adds h (contact + rope impedance) to IA. Contact wrenches
-and impedances of one body are summed by the pairwise tree (mirror partners first).
+and impedances of one body are summed by the pairwise tree (mirror partners first); a body
+none of whose spheres is pressed into the ground skips them (Scratch wc, wcI keep old values).
 """
 import taichi as ti
 
@@ -30,13 +32,20 @@ from . import spatial as sp
 
 
 @ti.func
+def sphere_depth(m: ti.template(), w: ti.template(), e, b, c, height):
+    """(centre, depth) of contact sphere c of body b: how far it is pressed into the ground."""
+    r = m.contact_radius[e, c]
+    center = w.p[e, b] + w.R[e, b] @ m.contact_pos[e, c]
+    return center, r - (center[2] + height) - m.contact_layer[e]
+
+
+@ti.func
 def ground_contact(m: ti.template(), w: ti.template(), e, b, c, height, hi):
     """Wrench F0 and impedance B (6x6, about the base origin) of contact sphere c of body b on
     the ground plane z = 0 (`height`: the base origin's world z; hi = theta h)."""
-    R, p, v = w.R[e, b], w.p[e, b], w.v[e, b]
+    v = w.v[e, b]
     r = m.contact_radius[e, c]
-    center = p + R @ m.contact_pos[e, c]
-    depth = r - (center[2] + height) - m.contact_layer[e]
+    center, depth = sphere_depth(m, w, e, b, c, height)
     out = sp.vec6(0.0)
     imp = sp.mat6(0.0)
     if depth > 0.0:
@@ -101,14 +110,18 @@ def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb:
         v = w.v[e, b]
         bias = sp.cross_force(v, w.IA[e, b] @ v)       # with the rigid inertia, before the impedances
         n = m.contact_count[b]
-        if n > 0:
-            cs = m.contact_start[b]
+        cs = m.contact_start[b]
+        pressed = False             # a body none of whose spheres touches skips its contact sums
+        for i in range(n):
+            pressed = pressed or sphere_depth(m, w, e, b, cs + i, origin[2])[1] > 0.0
+        if pressed:
             for i in range(n):
                 w.wc[e, cs + i], w.wcI[e, cs + i] = ground_contact(m, w, e, b, cs + i, origin[2], hi)
             sp.tree_sum(w.wc, e, cs, n)
             sp.tree_sum(w.wcI, e, cs, n)
             f = f + w.wc[e, cs]
             w.IA[e, b] = w.IA[e, b] + w.wcI[e, cs]
+        w.impeded[e, b] = 1 if pressed else 0
         w.fext[e, b] = f
         w.pA[e, b] = bias - f
     for r in range(nr):
@@ -117,3 +130,4 @@ def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb:
         w.fext[e, b] = w.fext[e, b] + fr
         w.pA[e, b] = w.pA[e, b] - fr
         w.IA[e, b] = w.IA[e, b] + ir
+        w.impeded[e, b] = 1

@@ -14,7 +14,7 @@ centre of mass (changes neither P nor any joint rate).
 All three totals of the system (h_O, M c, the rotational inertia about O) come from one pass
 over the bodies and one sum from the leaves through each segment's pairwise children tree
 (Scratch mom), so mirrored robots get bitwise mirrored corrections.
-Reads Scratch R, v, a, com_w, IA; writes Scratch mom.
+Reads Scratch R, v, a, com_w, IA, impeded; writes Scratch mom.
 """
 import taichi as ti
 
@@ -53,11 +53,13 @@ def subtree_sum(m: ti.template(), buf: ti.template(), e, nb: ti.template()):
 def system_totals(m: ti.template(), w: ti.template(), e, nb: ti.template(), h, fresh_inertia: ti.template()):
     """[h_O + h dh_O/dt | sum m_b com_b | I_O] over all bodies (h = 0: the momentum alone).
     fresh_inertia: Scratch IA holds the rigid inertias (right after forward kinematics), else
-    they are recomputed (after ABA, IA also carries contact impedances)."""
+    those of the bodies whose IA carries a contact or rope impedance (Scratch impeded) are
+    recomputed (the same operations as forward kinematics, so the same bits)."""
     for b in range(nb):
         Ib = w.IA[e, b]
         if ti.static(not fresh_inertia):
-            Ib = rigid_inertia(m, w, e, b)
+            if w.impeded[e, b] != 0:
+                Ib = rigid_inertia(m, w, e, b)
         v = w.v[e, b]
         f = Ib @ v
         if h != 0.0:

@@ -90,6 +90,7 @@ ARRAYS = (
     (SCRATCH, "Ia", "mat6", ("nb",), "work"),
     *[(SCRATCH, name, "f64", ("nb",), "work") for name in ("D", "u", "tau", "dimp", "qdd", "act_tau", "act_dimp",
                                                            "act_cap")],
+    (SCRATCH, "impeded", "i32", ("nb",), "work"),       # 1: IA carries a contact or rope impedance (forces.py)
     (SCRATCH, "mom", "totals", ("nb",), "work"),        # per-body momentum terms (kernels/momentum.py)
     (SCRATCH, "wc", "vec6", ("nc",), "work"),
     (SCRATCH, "wcI", "mat6", ("nc",), "work"),          # contact impedances h J^T B J (kernels/forces.py)
