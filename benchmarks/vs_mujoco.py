@@ -4,7 +4,8 @@ thread count: TWOWHEELED (1024 envs), HUMANOID hanging on its bungee (64) and HE
   taichi-so  each body at its defaults (RUN_DEFAULTS: the largest converged physics step,
              docs/physics.md), the `ulr` learning rule in the loop (noise 0.05), no recording;
              a 20-step warm-up compiles, then run(seconds) is timed, continued until it lasted
-             MIN_WALL seconds
+             MIN_WALL seconds; once before MuJoCo's runs and once after (the machine's speed
+             drifts over minutes), the mean of the two rates counts
   MuJoCo     the same bodies exported by taichi_so.mjcf, mujoco.rollout over as many envs with a
              fixed open-loop command, at the largest timestep at which MuJoCo passes the
              behaviour tests that chose our defaults (tests/test_convergence.py's metrics and
@@ -61,6 +62,21 @@ def taichi_row(body, envs, threads, min_wall):
                 contended=others is not None and others > (os.cpu_count() or 1) - threads + mj.BUSY)
 
 
+def both(first, second):
+    """Our row measured before and after MuJoCo's (the VM's speed drifts over minutes): the mean
+    rates, with each run kept."""
+    row = dict(first)
+    for k in ("env_steps_per_s", "rtf"):
+        row[k] = (first[k] + second[k]) / 2
+    row["sim_seconds"] = first["sim_seconds"] + second["sim_seconds"]
+    row["wall_seconds"] = first["wall_seconds"] + second["wall_seconds"]
+    row["diverged"] = max(first["diverged"], second["diverged"])
+    row["contended"] = first["contended"] or second["contended"]
+    row["others"] = None if first["others"] is None or second["others"] is None else max(first["others"], second["others"])
+    row["runs"] = [first, second]
+    return row
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--threads", type=int, default=2)
@@ -68,8 +84,10 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     a = ap.parse_args(argv)
     q = 1 if a.quick else 0
-    ours = {b: taichi_row(b, n[q], a.threads, MIN_WALL[q]) for b, n in BODIES.items()}
+    before = {b: taichi_row(b, n[q], a.threads, MIN_WALL[q]) for b, n in BODIES.items()}
     theirs = {r["body"]: r for r in mj.mujoco_rows(a.threads, a.quick)}
+    after = {b: taichi_row(b, n[q], a.threads, MIN_WALL[q]) for b, n in BODIES.items()}
+    ours = {b: both(before[b], after[b]) for b in BODIES}
     print(f"{'body':<11} {'envs':>5} | {'taichi-so step':>14} {'env-steps/s':>12} {'RTF':>9} | "
           f"{'MuJoCo step':>11} {'env-steps/s':>12} {'RTF':>9} | {'RTF ratio':>9}")
     table = []
@@ -81,8 +99,9 @@ def main(argv=None):
               f"{o['rtf']:>8.4g}{mark(o):1} | {t['step'] * 1e3:>8.3g} ms {t['env_steps_per_s']:>12.4g} "
               f"{t['rtf']:>8.4g}{mark(t):1} | {ratio:>8.3g}x")
         table.append(dict(body=b, taichi_rtf=o["rtf"], mujoco_rtf=t["rtf"], ratio=ratio))
-    print(f"threads {a.threads}; taichi-so with ulr in the loop, MuJoCo open loop (no controller); "
-          "! = other processes shared the cores (a lower bound)\n")
+    print(f"threads {a.threads}; taichi-so with ulr in the loop (the mean of a run before and one after MuJoCo's: "
+          + ", ".join(f"{b} RTF {ours[b]['runs'][0]['rtf']:.4g} / {ours[b]['runs'][1]['rtf']:.4g}" for b in BODIES)
+          + "), MuJoCo open loop (no controller); ! = other processes shared the cores (a lower bound)\n")
     mj.print_search(list(theirs.values()))
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
