@@ -33,3 +33,32 @@ def test_hexapod_step_study_quick_writes_its_table(tmp_path):
     assert [r["step"] for r in result["table"]] == [1e-3, 2e-3]
     assert len(result["reproducible_gaits"]) == 4
     assert "reproducible gaits" in proc.stdout and "| 2 ms |" in proc.stdout
+
+
+def _mujoco_rollout():
+    import pytest
+    pytest.importorskip("mujoco")
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import mujoco_rollout
+    return mujoco_rollout
+
+
+def test_mujoco_closed_loop_senses_as_we_do_and_a_constant_output_is_the_open_loop_rollout(taichi):
+    """vs_mujoco chooses MuJoCo's step with our controllers run on the export (closed_loop): its
+    first reading must be our sensors at the start state, and with C = 0 it must step exactly as
+    the open-loop rollout of the same command."""
+    import numpy as np
+    import taichi_so as ts
+    from taichi_so import mjcf
+    mj = _mujoco_rollout()
+    _, p, spec = mjcf.describe("humanoid")
+    m = mj.model("humanoid", 2e-3)
+    n = len(spec.sensors)
+    x, base, ok = mj.closed_loop(m, spec, np.zeros((n, n)), np.arctanh(0.3), 1.0, 0.0, 0.2, p["dt"])
+    sim = ts.Simulation("humanoid", controller="fixed", params={"c": 0.0})
+    ours, _ = sim.observe()
+    assert ok and np.allclose(x[0], ours[0], rtol=0, atol=1e-12)
+    ctrl = np.tile(mjcf.command_to_ctrl(spec, np.full(len(spec.motors), 0.3)), (int(round(0.2 / 2e-3)), 1))
+    states, stable, _ = mj._rollout(m, ctrl[None])
+    per = int(round(p["dt"] / 2e-3))
+    assert stable and np.allclose(states[0, per - 1::per, 1:4], base, rtol=0, atol=1e-12)
