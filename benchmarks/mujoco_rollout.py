@@ -21,7 +21,7 @@ What it measures, per body (`mujoco_rows(threads, quick)`):
        humanoid    hanging on its bungee under u = 0, 40 s: the thorax height over the last 5 s
                    within 1 mm; the Braitenberg man (`fixed`, C = -1.2 I, s4avg 15, white sensor
                    noise 0.01; numpy's generator, not our hash RNG), 40 s, over the last 20 s
-                   (tests/conftest.py's periodicity): the amplitude within 15 %, and where the
+                   (the periodicity of taichi_so.figures._modes): the amplitude within 15 %, and where the
                    reference runs (autocorrelation peak above 0.8) the candidate runs too, with
                    the period within 5 %
      Not compared: the test's wheel sinking and slow-command tracking (the exported contact is
@@ -77,7 +77,9 @@ import time
 
 import numpy as np
 
-REF_STEP = 0.00005
+import hexapod_step_study as study   # the gait ensemble's definition (its MuJoCo side is gait_heights here)
+
+REF_STEP = study.REFERENCE       # 0.05 ms, as our slow convergence suite
 STEPS = (0.0001, 0.00025, 0.0005, 0.001, 0.002, 0.005, 0.01)
 CONTROL_PERIOD = 0.01             # taichi-so's default dt: the sine command is held over it
 SINE_AMPLITUDE, SINE_FREQUENCY = 0.5, 1.0
@@ -94,8 +96,6 @@ BODIES = {
 }
 # the behaviour runs of tests/test_convergence.py (module docstring)
 GAIT_PHASES = 16                  # hexapod gaits: phase steps 0.25..2.5 rad (hexapod_step_study's ensemble)
-GAIT_REFERENCES = (2.5e-5, 1e-4)  # with REF_STEP: the three references that say which gaits are reproducible
-REPRODUCIBLE, GAIT_TOLERANCE = 0.003, 0.01
 BRAITENBERG = dict(c=-1.2, s4avg=15.0, noise=0.01)
 QUICK_SPAN = 0.1                  # --quick: every behaviour run this much shorter
 WALL_CAP = (40.0, 3.0)            # estimated rollout wall seconds per body (full, quick) at most
@@ -105,11 +105,6 @@ def _mujoco():
     import mujoco
     from mujoco import rollout
     return mujoco, rollout
-
-
-def _spec(body):
-    from taichi_so import mjcf
-    return mjcf.describe(body)[2]
 
 
 def _describe(body):
@@ -138,12 +133,10 @@ def start_state(m):
 def bench_controls(body, m, nstep, h):
     """(nstep, nu) open-loop ctrl of the benchmark command."""
     from taichi_so import mjcf
-    spec = _spec(body)
+    spec = _describe(body)[2]
     if body == "twowheeled":
         return np.tile(mjcf.command_to_ctrl(spec, np.array(CIRCLE_COMMAND)), (nstep, 1))
-    held = np.floor(h * np.arange(nstep) / CONTROL_PERIOD + 1e-9) * CONTROL_PERIOD
-    u = SINE_AMPLITUDE * np.sin(2 * np.pi * SINE_FREQUENCY * held)
-    return mjcf.command_to_ctrl(spec, np.repeat(u[:, None], m.nu, axis=1))
+    return _sine_ctrl(spec, m, nstep, h, SINE_AMPLITUDE, SINE_FREQUENCY, 0.0)
 
 
 def _qpos_of(m, spec, segment):
@@ -188,25 +181,8 @@ def closed_loop(m, spec, C, bias, s4avg, noise, seconds, period, seed=0):
     return xs, base, stable
 
 
-def _acf_peak(s):
-    """(peak, lag) of the normalised autocorrelation after its first zero crossing (tests/conftest.py's)."""
-    s = s - s.mean()
-    r = np.array([np.dot(s[:len(s) - k], s[k:]) for k in range(len(s) // 2)]) / np.dot(s, s)
-    k0 = int(np.argmax(r < 0))
-    k = k0 + int(np.argmax(r[k0:]))
-    return float(r[k]), k
-
-
-def periodicity(x, dt):
-    """(amplitude, acf, period) of sensors x (T, n): tests/conftest.py's periodicity, which the
-    humanoid's convergence test uses."""
-    amp = x.std(0)
-    peaks = [_acf_peak(x[:, i]) for i in np.argsort(-amp)[:6]]
-    return float(amp.max()), float(np.median([p[0] for p in peaks])), float(np.median([p[1] for p in peaks])) * dt
-
-
 def gait_phases(span=1.0):
-    return np.linspace(0.25, 2.5, GAIT_PHASES if span >= 1.0 else 4)
+    return np.linspace(0.25, 2.5, GAIT_PHASES if span >= 1.0 else 4)      # as hexapod_step_study.main
 
 
 def _sine_ctrl(spec, m, nstep, h, amplitude, frequency, phase):
@@ -315,7 +291,8 @@ def _humanoid(h, span):
     cost = (time.perf_counter() - t0) / (40.0 * span / h)
     x, _, ok1 = closed_loop(m, spec, BRAITENBERG["c"] * np.eye(n), 0.0, BRAITENBERG["s4avg"],
                             BRAITENBERG["noise"], 40.0 * span, dt, seed=3)
-    amp, acf, period = periodicity(x[len(x) // 2:], dt)          # the last 20 of 40 s
+    from taichi_so.figures import _modes
+    amp, acf, period = (float(v[0]) for v in _modes.periodicity(x[len(x) // 2:, None, :], dt))   # the last 20 of 40 s
     return dict(hang=float(hang[-len(hang) // 8:, 2].mean()), amp=amp, acf=acf, period=period), ok0 and ok1, cost
 
 
@@ -346,7 +323,7 @@ def agreement(body, got, ref):
         if keep.any():
             e = (np.asarray(got["gaits"]) - np.asarray(ref["gaits"]))[keep]
             err["gaits_rms"] = float(np.sqrt((e ** 2).mean()))
-            ok = ok and err["gaits_rms"] <= GAIT_TOLERANCE
+            ok = ok and err["gaits_rms"] <= study.TOLERANCE
         else:
             err["gaits"] = "no reproducible gait"
         return ok, err
@@ -372,9 +349,9 @@ def choose_step(body, seconds, span=1.0):
     ref, ref_ok, cost = metric(body, REF_STEP, span)
     if body == "hexapod":       # which gaits are reproducible: their heights at three references
         refs = [ref["gaits"]] + [gait_heights(hr, gait_phases(span), 10.0 * span, 2.0 * span)[0].tolist()
-                                 for hr in GAIT_REFERENCES]
+                                 for hr in study.REFERENCES if hr != REF_STEP]
         ref["gait_spread"] = (np.max(refs, 0) - np.min(refs, 0)).tolist()
-        ref["reproducible"] = [bool(x <= REPRODUCIBLE) for x in ref["gait_spread"]]
+        ref["reproducible"] = [bool(x <= study.REPRODUCIBLE) for x in ref["gait_spread"]]
     per_step, chosen, ok_so_far = {}, None, ref_ok
     costs = {REF_STEP: cost}
     for h in STEPS:
