@@ -105,10 +105,12 @@ def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb:
     origin = s.base_pos[e]
     hi = h * m.contact_implicit[e]
     for b in range(nb):
-        mass = m.mass[e, b]
-        f = sp.wrench_at(w.com_w[e, b], sp.vec3(0.0, 0.0, mass * m.gravity[e]))
-        v = w.v[e, b]
-        bias = sp.cross_force(v, w.IA[e, b] @ v)       # with the rigid inertia, before the impedances
+        f = sp.vec6(0.0)
+        bias = sp.vec6(0.0)
+        if m.massless[e, b] == 0:
+            f = sp.wrench_at(w.com_w[e, b], sp.vec3(0.0, 0.0, m.mass[e, b] * m.gravity[e]))
+            v = w.v[e, b]
+            bias = sp.cross_force(v, w.IA[e, b] @ v)   # with the rigid inertia, before the impedances
         n = m.contact_count[b]
         cs = m.contact_start[b]
         pressed = False             # a body none of whose spheres touches skips its contact sums

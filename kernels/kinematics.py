@@ -72,4 +72,7 @@ def forward_kinematics(m: ti.template(), s: ti.template(), w: ti.template(), e, 
         w.v[e, b] = v
         cw = p + R @ m.com[e, b]
         w.com_w[e, b] = cw
-        w.IA[e, b] = sp.spatial_inertia(m.mass[e, b], cw, R @ m.inertia[e, b] @ R.transpose())
+        if m.massless[e, b] != 0:       # a frame without mass (e.g. between the two axes of a hip)
+            w.IA[e, b] = sp.mat6(0.0)
+        else:
+            w.IA[e, b] = sp.spatial_inertia(m.mass[e, b], cw, R @ m.inertia[e, b] @ R.transpose())

@@ -3,18 +3,22 @@
 Semi-implicit Euler in generalised coordinates conserves a floating system's momentum only to
 O(h) over a run: the accelerations satisfy the momentum balance, but the positions advance with
 the new velocities and the momentum depends on them. The projection makes the discrete momentum
-follow its own balance exactly. With the totals before the step (spatial momentum h_O about the
-base origin, its rate dh_O/dt = sum_b (I_b a_b + v_b x* I_b v_b) from the ABA accelerations,
-which include every external and implicit contact force, and the centre of mass c):
-  P+ = P + h dP/dt,   c+ = c + h P+ / M,   L_c+ = L_c + h tau_c.
-After the step the differences are removed by a uniform velocity dv = dP / M (adds M dv to P),
-a uniform shift of the base (moves c) and a uniform rotation rate dw = I_c^-1 dL about the
-centre of mass (changes neither P nor any joint rate).
+follow its own balance exactly at the end of every control step. The targets start from the
+state at the control step's start (linear momentum P, centre of mass C, angular momentum L about
+it) and advance with each of its n physics steps as
+  P+ = P + h (M g + F),   C+ = C + h P+ / M,   L+ = L + h tau_C,
+with F and tau_C the step's contact and rope force and its torque about C (gravity has no
+torque about the centre of mass). These come from the bodies' Newton-Euler equations, which sum
+to dh_O/dt = sum_b (F0_b - Z_b a_b): the joint forces cancel, F0_b is the external wrench of
+kernels/forces.py and Z_b its implicit impedance, acting on the ABA accelerations a_b. After the
+control step's last physics step the differences are removed by a uniform velocity dv = dP / M
+(adds M dv to P), a uniform shift of the base (moves the centre of mass) and a uniform rotation
+rate dw = I_c^-1 dL about the centre of mass (changes neither P nor any joint rate).
 
-All three totals of the system (h_O, M c, the rotational inertia about O) come from one pass
-over the bodies and one sum from the leaves through each segment's pairwise children tree
-(Scratch mom), so mirrored robots get bitwise mirrored corrections.
-Reads Scratch R, v, a, com_w, IA, impeded; writes Scratch mom.
+The system totals (spatial momentum h_O about the base origin, M c, the rotational inertia about
+O) come from one pass over the bodies and one sum from the leaves through each segment's
+pairwise children tree (Scratch mom), as do the step's contact and rope wrenches (Scratch ext),
+so mirrored robots get bitwise mirrored corrections.
 """
 import taichi as ti
 
@@ -28,8 +32,11 @@ totals_t = ti.types.vector(N_TOTALS, ti.f64)
 def rigid_inertia(m: ti.template(), w: ti.template(), e, b):
     """Body b's spatial inertia about the base origin (what forward kinematics writes into
     Scratch IA before contact impedances are added to it)."""
-    R = w.R[e, b]
-    return sp.spatial_inertia(m.mass[e, b], w.com_w[e, b], R @ m.inertia[e, b] @ R.transpose())
+    I = sp.mat6(0.0)
+    if m.massless[e, b] == 0:
+        R = w.R[e, b]
+        I = sp.spatial_inertia(m.mass[e, b], w.com_w[e, b], R @ m.inertia[e, b] @ R.transpose())
+    return I
 
 
 @ti.func
@@ -50,24 +57,31 @@ def subtree_sum(m: ti.template(), buf: ti.template(), e, nb: ti.template()):
 
 
 @ti.func
-def system_totals(m: ti.template(), w: ti.template(), e, nb: ti.template(), h, fresh_inertia: ti.template()):
-    """[h_O + h dh_O/dt | sum m_b com_b | I_O] over all bodies (h = 0: the momentum alone).
-    fresh_inertia: Scratch IA holds the rigid inertias (right after forward kinematics), else
-    those of the bodies whose IA carries a contact or rope impedance (Scratch impeded) are
-    recomputed (the same operations as forward kinematics, so the same bits)."""
+def system_totals(m: ti.template(), w: ti.template(), e, nb: ti.template()):
+    """[h_O | sum m_b com_b | I_O] over all bodies. Reads Scratch v, com_w and IA, which must
+    hold the rigid inertias (right after forward kinematics); writes Scratch mom."""
     for b in range(nb):
         Ib = w.IA[e, b]
-        if ti.static(not fresh_inertia):
-            if w.impeded[e, b] != 0:
-                Ib = rigid_inertia(m, w, e, b)
-        v = w.v[e, b]
-        f = Ib @ v
-        if h != 0.0:
-            f = f + h * (Ib @ w.a[e, b] + sp.cross_force(v, f))
+        f = Ib @ w.v[e, b]
         mc = m.mass[e, b] * w.com_w[e, b]
         w.mom[e, b] = totals_t(f[0], f[1], f[2], f[3], f[4], f[5], mc[0], mc[1], mc[2],
                                Ib[0, 0], Ib[1, 1], Ib[2, 2], Ib[0, 1], Ib[0, 2], Ib[1, 2])
     return subtree_sum(m, w.mom, e, nb)
+
+
+@ti.func
+def contact_rate(m: ti.template(), w: ti.template(), e, nb: ti.template()):
+    """The wrench about the base origin that the step's contacts and ropes exert: sum_b (F0_b -
+    gravity_b - Z_b a_b) over the bodies whose Scratch IA carries an impedance Z_b = IA_b - I_b
+    (Scratch impeded; the others feel gravity alone). Reads Scratch fext, IA, a, R, com_w,
+    impeded; writes Scratch ext."""
+    for b in range(nb):
+        f = sp.vec6(0.0)
+        if w.impeded[e, b] != 0:
+            gravity = sp.wrench_at(w.com_w[e, b], sp.vec3(0.0, 0.0, m.mass[e, b] * m.gravity[e]))
+            f = w.fext[e, b] - gravity - (w.IA[e, b] - rigid_inertia(m, w, e, b)) @ w.a[e, b]
+        w.ext[e, b] = f
+    return subtree_sum(m, w.ext, e, nb)
 
 
 @ti.func
@@ -80,3 +94,38 @@ def about_com(t, M):
     I_O = sp.mat3([[t[9], t[12], t[13]], [t[12], t[10], t[14]], [t[13], t[14], t[11]]])
     C = sp.skew(c)
     return P, c, L, I_O + M * (C @ C)           # parallel axes: I_O = I_c - M C C
+
+
+@ti.func
+def momentum_now(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template()):
+    """(P, C, L) of the current state: linear momentum, world centre of mass, angular momentum
+    about it. Scratch must hold the state's kinematics with rigid inertias."""
+    P, c, L, _ = about_com(system_totals(m, w, e, nb), m.total_mass[e])
+    return P, s.base_pos[e] + c, L
+
+
+@ti.func
+def momentum_targets(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template(), h, P, C, L):
+    """The targets (P, C, L) one physics step on, from the step's accelerations (after ABA, before
+    integration: the base origin is still the step's start)."""
+    M = m.total_mass[e]
+    r = contact_rate(m, w, e, nb)
+    F = sp.bottom(r)
+    arm = C - s.base_pos[e]
+    P_next = P + h * (F + sp.vec3(0.0, 0.0, M * m.gravity[e]))
+    return P_next, C + h * P_next / M, L + h * (sp.top(r) - arm.cross(F))
+
+
+@ti.func
+def project_momentum(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template(),
+                     P_target, C_target, L_target):
+    """Give the integrated state (Scratch: its kinematics, rigid inertias) momentum P_target,
+    centre of mass C_target and angular momentum L_target, by a uniform velocity, shift and
+    rotation rate of the base; writes State base_vel, base_pos (Scratch v, c: recompute them)."""
+    M = m.total_mass[e]
+    P, c, L, I_c = about_com(system_totals(m, w, e, nb), M)
+    dv = (P_target - P) / M
+    dw = I_c.inverse() @ (L_target - L)
+    v = s.base_vel[e]
+    s.base_vel[e] = sp.join(sp.top(v) + dw, sp.bottom(v) + dv + c.cross(dw))
+    s.base_pos[e] = C_target - c

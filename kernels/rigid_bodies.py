@@ -1,9 +1,10 @@
 """The rigid-body plant: one control step of the articulated robot in n_sub physics substeps.
 
-Substep 0: forward kinematics -> sensors and reward -> controller -> motor targets; every
-substep: forward kinematics (kept from the last substep where the momentum projection already
-computed it for the current state), external forces, joint torques, ABA (a second time when
-the step crosses a joint stop that was not engaged), integration.
+Substep 0: forward kinematics -> sensors and reward -> controller -> motor targets (and, for a
+floating base, the momentum at the start: kernels/momentum.py); every substep: forward
+kinematics, external forces, joint torques, ABA (a second time when the step crosses a joint
+stop that was not engaged), the momentum targets one step on, semi-implicit Euler; after the
+last substep the momentum projection, whose forward kinematics the next control step keeps.
 The plant hook (shared with kernels/map_world.py): control_step(e, m, s, io, w, dt, n_sub,
 fresh) -> fresh, where fresh = 1 says Scratch holds the kinematics of the current state; and
 diverged(e, s): the plant's state is not finite; observe(e, m, s, io, w): the sensors (and
@@ -17,7 +18,7 @@ from .aba import articulated_body
 from .forces import external_forces
 from .integrate import integrate
 from .kinematics import forward_kinematics, velocities
-from .momentum import about_com, system_totals
+from .momentum import momentum_now, momentum_targets, project_momentum
 from .sensors import preview, sense, sense_reward
 from .spatial import non_finite
 
@@ -33,9 +34,13 @@ class RigidBodies:
     @ti.func
     def control_step(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), dt, n_sub,
                      fresh):
-        nb, ns, nm, nr = ti.static(self.nb, self.ns, self.nm, self.nr)
+        nb, ns, nm = ti.static(self.nb, self.ns, self.nm)
         h = dt / n_sub
         kept = fresh
+        project = False                 # the momentum projection (kernels/momentum.py) of a floating base
+        if ti.static(self.floating):
+            project = m.momentum_projection[e] != 0.0
+        P, C, L = sp.vec3(0.0), sp.vec3(0.0), sp.vec3(0.0)
         for k in range(n_sub):
             if kept == 0:
                 forward_kinematics(m, s, w, e, nb)
@@ -44,8 +49,21 @@ class RigidBodies:
                 sense_reward(m, s, io, w, e, self.reward_kind, self.reward_seg)
                 self.ctrl.act(e, s.step[e], s.step[e] * dt, io)
                 motor_targets(m, io, e, nm)
+                if ti.static(self.floating):
+                    if project:
+                        P, C, L = momentum_now(m, s, w, e, nb)
             self.accelerations(e, m, s, io, w, h)
-            kept = self.integrate_step(e, m, s, w, h)
+            if ti.static(self.floating):
+                if project:
+                    P, C, L = momentum_targets(m, s, w, e, nb, h, P, C, L)
+            integrate(s, w, e, nb, self.floating, h)
+            kept = 0
+            if ti.static(self.floating):
+                if project and k == n_sub - 1:
+                    forward_kinematics(m, s, w, e, nb)
+                    project_momentum(m, s, w, e, nb, P, C, L)
+                    velocities(m, s, w, e, nb)
+                    kept = 1            # Scratch holds the new state's kinematics
         return kept
 
     @ti.func
@@ -67,36 +85,6 @@ class RigidBodies:
         for b in range(self.nb):
             bad = bad or non_finite(s.q[e, b]) or non_finite(s.qd[e, b])
         return bad
-
-    @ti.func
-    def integrate_step(self, e, m: ti.template(), s: ti.template(), w: ti.template(), h):
-        """Semi-implicit Euler, then (floating base, momentum_projection = 1) the momentum
-        projection of kernels/momentum.py: P+ = P + h dP/dt, c+ = c + h P+ / M and L_c+ = L_c + h tau_c
-        exactly, by a uniform velocity, shift and rotation rate of the robot. Returns 1 when
-        Scratch holds the kinematics of the new state (the projection ran forward kinematics),
-        so the next substep need not."""
-        nb = ti.static(self.nb)
-        fresh = 0
-        if ti.static(self.floating):
-            if m.momentum_projection[e] != 0.0:
-                M = m.total_mass[e]
-                P_target, c, L_target, _ = about_com(system_totals(m, w, e, nb, h, False), M)
-                com_target = s.base_pos[e] + c + h * P_target / M
-                integrate(s, w, e, nb, self.floating, h)
-                forward_kinematics(m, s, w, e, nb)
-                P, c, L, I_c = about_com(system_totals(m, w, e, nb, 0.0, True), M)
-                dv = (P_target - P) / M
-                dw = I_c.inverse() @ (L_target - L)
-                v = s.base_vel[e]
-                s.base_vel[e] = sp.join(sp.top(v) + dw, sp.bottom(v) + dv + c.cross(dw))
-                s.base_pos[e] = com_target - c
-                velocities(m, s, w, e, nb)
-                fresh = 1
-            else:
-                integrate(s, w, e, nb, self.floating, h)
-        else:
-            integrate(s, w, e, nb, self.floating, h)
-        return fresh
 
     @ti.func
     def accelerations(self, e, m: ti.template(), s: ti.template(), io: ti.template(), w: ti.template(), h):

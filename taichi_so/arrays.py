@@ -14,7 +14,7 @@ ARRAYS rows: (group, name, dtype, shape, source).
           topology  shared by all envs (no env axis): the Model attribute of that name
           model     per env, compiled by model.compile_model into Model.arrays[name]
           run       per env: the run parameter of that name
-          derived   per env: computed by Simulation._upload_model (total_mass, noise_steps)
+          derived   per env: computed by Simulation._upload_model (total_mass, massless, noise_steps)
           reset     state or io: set by Simulation._reset_state, from INITIAL or zero
           seed      state: the env's RNG seed
           work      scratch: written by the kernels only
@@ -61,6 +61,7 @@ ARRAYS = (
         "gravity", "noise", "noise_tau", "contact_layer", "slip_min", "contact_implicit", "momentum_projection",
         "limit_k", "limit_c")],
     (MODEL, "total_mass", "f64", (), "derived"),
+    (MODEL, "massless", "i32", ("nb",), "derived"),        # 1: mass and rotational inertia 0 (a joint frame)
     (MODEL, "noise_steps", "i32", (), "derived"),
     # -- State: the only data that defines the trajectory
     (STATE, "base_pos", "vec3", (), "reset"),
@@ -92,6 +93,7 @@ ARRAYS = (
                                                            "act_cap")],
     (SCRATCH, "impeded", "i32", ("nb",), "work"),       # 1: IA carries a contact or rope impedance (forces.py)
     (SCRATCH, "mom", "totals", ("nb",), "work"),        # per-body momentum terms (kernels/momentum.py)
+    (SCRATCH, "ext", "vec6", ("nb",), "work"),          # per-body contact and rope wrench on the step (momentum.py)
     (SCRATCH, "wc", "vec6", ("nc",), "work"),
     (SCRATCH, "wcI", "mat6", ("nc",), "work"),          # contact impedances h J^T B J (kernels/forces.py)
 )

@@ -132,7 +132,9 @@ class Simulation:
         """Every Model array of taichi_so/arrays.py from its source (topology, model, run, derived)."""
         m, f, p = self.model, self.fields.model, self.params
         steps = np.minimum(np.ceil(p["noise_seconds"] / self.dt - 1e-9), 2 ** 31 - 1)
-        derived = {"total_mass": m.total_mass(), "noise_steps": steps.astype(np.int32)}
+        massless = (m.arrays["mass"] == 0.0) & (m.arrays["inertia"] == 0.0).all(axis=(2, 3))
+        derived = {"total_mass": m.total_mass(), "massless": massless.astype(np.int32),
+                   "noise_steps": steps.astype(np.int32)}
         source_of = {"topology": m.__getattribute__, "model": m.arrays.__getitem__, "run": p.__getitem__,
                      "derived": derived.__getitem__}
         for _, name, _, _, source in arrays.rows(arrays.MODEL):
