@@ -187,3 +187,30 @@ def test_a_fast_joint_is_caught_by_its_stop_within_the_step():
     rest = 5.0 / float(sim.params["limit_k"][0])                            # cap / limit_k = 2.5e-4 rad
     assert np.abs(q[-1]) - 0.5 == pytest.approx([rest, rest], rel=1e-6)
     assert np.array_equal(q[:, 0], -q[:, 1])                              # mirror-symmetric
+
+
+def test_joint_sin_cos_agrees_with_libm_and_is_exactly_odd_and_even():
+    """kernels/spatial.py sin_cos (fdlibm's polynomial kernels after a reduction by pi/2; libm's
+    pair beyond 8e5 rad), which every revolute joint's rotation uses: within 1.2e-16 of numpy's
+    sin and cos on joint angles and spinning-wheel angles, and sin(-q) = -sin q, cos(-q) = cos q
+    bit for bit, which the mirror tests rely on."""
+    import taichi as ti
+    from taichi_so.kernels import spatial as sp
+
+    ts.runtime.ensure_init()
+
+    @ti.kernel
+    def evaluate(q: ti.types.ndarray(), s: ti.types.ndarray(), c: ti.types.ndarray()):
+        for i in range(q.shape[0]):
+            s[i], c[i] = sp.sin_cos(q[i])
+
+    rng = np.random.default_rng(5)
+    q = np.concatenate([rng.uniform(-4, 4, 20000), rng.uniform(-1e6, 1e6, 20000),
+                        [0.0, np.pi / 4, np.pi / 2, np.pi, 3 * np.pi / 2, 7.9999e5, 8e5, 1e-300]])
+    q = np.concatenate([q, -q])
+    s, c = np.zeros_like(q), np.zeros_like(q)
+    evaluate(q, s, c)
+    assert np.abs(s - np.sin(q)).max() <= 1.2e-16 and np.abs(c - np.cos(q)).max() <= 1.2e-16
+    n = len(q) // 2
+    assert np.array_equal(s[n:], -s[:n]) and np.array_equal(c[n:], c[:n])
+    assert np.mean(s == np.sin(q)) > 0.8         # mostly the same bits as libm
