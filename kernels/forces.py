@@ -20,7 +20,8 @@ of this; theta = 0 is the explicit law.
 
 Positions are relative to the base origin (see kinematics); world heights add base_pos.
 Reads Scratch R, p, v, com_w, IA (the rigid inertias). Writes Scratch impeded (1 where IA
-now carries an impedance, so that kernels/momentum.py recomputes only those rigid inertias), fext (external wrench
+now carries a contact impedance, the tree sum wcI[contact_start], and F0 a contact wrench, wc[contact_start];
+2 where a rope acts too; read by kernels/momentum.py), fext (external wrench
 F0 about the base origin), pA = v x_f (I v) - fext (the bias force that starts the
 articulated-body backward pass) and adds h (contact + rope impedance) to IA. Contact wrenches
 and impedances of one body are summed by the pairwise tree (mirror partners first); a body
@@ -132,4 +133,4 @@ def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb:
         w.fext[e, b] = w.fext[e, b] + fr
         w.pA[e, b] = w.pA[e, b] - fr
         w.IA[e, b] = w.IA[e, b] + ir
-        w.impeded[e, b] = 1
+        w.impeded[e, b] = 2

@@ -185,6 +185,15 @@ def solve6(A, b):
     return x
 
 
+def tree_pairs(n):
+    """The additions (i, s) of tree_sum over n entries, in its order: x[i] = x[i] + x[i + s]."""
+    n, pairs, s = int(n), [], 1
+    while s < n:
+        pairs += [(i, s) for i in range(0, n - s, 2 * s)]
+        s *= 2
+    return pairs
+
+
 @ti.func
 def tree_sum(buf: ti.template(), e, start, n):
     """Pairwise sum of buf[e, start:start+n] into buf[e, start] (stride doubling).

@@ -91,7 +91,7 @@ ARRAYS = (
     (SCRATCH, "Ia", "mat6", ("nb",), "work"),
     *[(SCRATCH, name, "f64", ("nb",), "work") for name in ("D", "u", "tau", "dimp", "qdd", "act_tau", "act_dimp",
                                                            "act_cap")],
-    (SCRATCH, "impeded", "i32", ("nb",), "work"),       # 1: IA carries a contact or rope impedance (forces.py)
+    (SCRATCH, "impeded", "i32", ("nb",), "work"),       # 1: IA carries contact impedance, 2: a rope too (forces.py)
     (SCRATCH, "mom", "totals", ("nb",), "work"),        # per-body momentum terms (kernels/momentum.py)
     (SCRATCH, "ext", "vec6", ("nb",), "work"),          # per-body contact and rope wrench on the step (momentum.py)
     (SCRATCH, "wc", "vec6", ("nc",), "work"),

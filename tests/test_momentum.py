@@ -31,7 +31,7 @@ def test_free_floating_humanoid_keeps_its_centre_of_mass():
 
 def test_free_floating_humanoid_at_5ms_keeps_its_angular_momentum_and_stays_finite():
     """The same motion for 120 s at 5 ms: without the projection the angular momentum drifts, the
-    robot spins up and the run diverges (at 65 s here); with it the robot stays finite and its
+    robot spins up and the run diverges (at 57 s here); with it the robot stays finite and its
     angular momentum about the centre of mass stays 0 to rounding."""
     sim = ts.Simulation("humanoid", envs=2, controller="sine",
                         params={**FREE, "momentum_projection": [1, 0], "substeps": 4})
