@@ -47,12 +47,13 @@ upside down and turned it with an orientation operator, which is not built here.
 Step size: physics steps of 1 ms (RUN_DEFAULTS substeps=10 at dt=0.01), the largest at which the
 behaviour agrees with a 0.05 ms reference (tests/test_convergence.py): the standing height after
 the drop within 1 mm with all six feet loaded, and the mean trunk height of three gentle periodic
-gaits within 1 cm (0.9 mm, 0.4 mm, 9.0 mm off). At 2 ms the drop still stands (0.6 mm), but one
-gait's mean height is 1.16 cm off, just outside the tolerance. With the ground contact explicit
-the 4 g feet needed 0.1 ms (friction gain 1/slip = 100 N s/m: h < 2 m / c = 80 us; at 1 ms the
-robot ended crouching); the contact is now implicit (docs/physics.md). Over an ensemble of 16 such gaits
-(benchmarks/hexapod_step_study.py) the gaits whose fine references agree are 8.0 mm RMS off at
-1 ms and 32.6 mm at 2 ms; the robot is multistable under these commands, and some gaits' mean
+gaits within 1 cm (0.0 mm, 0.8 mm, 8.6 mm off; the drop 0.3 mm). At 2 ms the drop still stands
+(0.65 mm) and the gaits are 9.9, 1.3 and 8.0 mm off the reference, but the first is 12.4 mm off a
+0.25 ms run, outside the tolerance. With the ground contact explicit the 4 g feet needed 0.1 ms
+(friction gain 1/slip = 100 N s/m: h < 2 m / c = 80 us; at 1 ms the robot ended crouching); the
+contact is now implicit (docs/physics.md). Over an ensemble of 16 such gaits
+(benchmarks/hexapod_step_study.py) the gaits whose fine references agree are 8.2 mm RMS off at
+1 ms and 14.2 mm at 2 ms; the robot is multistable under these commands, and some gaits' mean
 heights differ by centimetres between fine references (docs/physics.md, "The hexapod's step").
 
 Departures from LPZRobots, in short: passive tarsus and whisker joints are linear
