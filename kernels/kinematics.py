@@ -38,6 +38,16 @@ def velocities(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.t
 
 
 @ti.func
+def body_inertia(m: ti.template(), e, b, R, cw):
+    """Body b's spatial inertia about the base origin at orientation R and world centre of mass
+    cw (relative to the base origin); 0 for a frame without mass (e.g. between a hip's two axes)."""
+    out = sp.mat6(0.0)
+    if m.massless[e, b] == 0:
+        out = sp.spatial_inertia(m.mass[e, b], cw, R @ m.inertia[e, b] @ R.transpose())
+    return out
+
+
+@ti.func
 def forward_kinematics(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template()):
     for b in range(nb):
         R = sp.mat3(0.0)
@@ -72,7 +82,4 @@ def forward_kinematics(m: ti.template(), s: ti.template(), w: ti.template(), e, 
         w.v[e, b] = v
         cw = p + R @ m.com[e, b]
         w.com_w[e, b] = cw
-        if m.massless[e, b] != 0:       # a frame without mass (e.g. between the two axes of a hip)
-            w.IA[e, b] = sp.mat6(0.0)
-        else:
-            w.IA[e, b] = sp.spatial_inertia(m.mass[e, b], cw, R @ m.inertia[e, b] @ R.transpose())
+        w.IA[e, b] = body_inertia(m, e, b, R, cw)

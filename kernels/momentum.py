@@ -23,6 +23,7 @@ so mirrored robots get bitwise mirrored corrections.
 import taichi as ti
 
 from . import spatial as sp
+from .kinematics import body_inertia
 
 N_TOTALS = 15   # Scratch mom: h_O (6) | sum m_b com_b (3) | rotational inertia about O (xx yy zz xy xz yz)
 totals_t = ti.types.vector(N_TOTALS, ti.f64)
@@ -32,11 +33,7 @@ totals_t = ti.types.vector(N_TOTALS, ti.f64)
 def rigid_inertia(m: ti.template(), w: ti.template(), e, b):
     """Body b's spatial inertia about the base origin (what forward kinematics writes into
     Scratch IA before contact impedances are added to it)."""
-    I = sp.mat6(0.0)
-    if m.massless[e, b] == 0:
-        R = w.R[e, b]
-        I = sp.spatial_inertia(m.mass[e, b], w.com_w[e, b], R @ m.inertia[e, b] @ R.transpose())
-    return I
+    return body_inertia(m, e, b, w.R[e, b], w.com_w[e, b])
 
 
 @ti.func
