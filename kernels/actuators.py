@@ -12,6 +12,8 @@ constant (no implicit term).
 """
 import taichi as ti
 
+from . import spatial as sp
+
 from ..enums import ACT_POSITION, ACT_VELOCITY
 
 
@@ -79,7 +81,7 @@ def joint_torques(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.t
                 rate = 0.5 * m.act_vmax[e, b] * err
                 lim = ti.abs(err) / h
                 rate = ti.min(lim, ti.max(-lim, rate))
-                cap_law = cap * ti.tanh(ti.abs(err) / m.act_halfwidth[e, b] + m.act_damp[e, b])
+                cap_law = cap * sp.tanh(ti.abs(err) / m.act_halfwidth[e, b] + m.act_damp[e, b])
                 law, d_law = -gain * (qd - rate), h * gain
             act_tau, act_dimp, act_cap = law, d_law, cap_law
         w.tau[e, b] = tau

@@ -128,6 +128,34 @@ def sin_cos(q):
     return ti.select(q < 0.0, -sn, sn), cs
 
 
+# tanh: below TANH_POLY_END a x + x^3 P(x^2) fitted to tanh (degree 9 in x^2, relative error under
+# 1.5e-16 against extended precision), above it (1 - E) / (1 + E) with E = exp(-2|x|)
+TANH_POLY = (-3.3333333333332466e-01, 1.3333333333186267e-01, -5.3968253883332505e-02, 2.1869486125132103e-02,
+             -8.8631962937939560e-03, 3.5917327053524182e-03, -1.4532754640732468e-03, 5.7929763402082990e-04,
+             -2.1054636986086558e-04, 5.1179359645156835e-05)
+TANH_POLY_END = 0.55
+TANH_ONE = 22.0               # tanh(x) rounds to 1 beyond this
+
+
+@ti.func
+def tanh(x):
+    """tanh x from a polynomial and one exp instead of libm's tanh (which calls expm1);
+    computed on |x|, so exactly odd."""
+    a = ti.abs(x)
+    t = 1.0
+    if a < TANH_POLY_END:
+        z = a * a
+        c = ti.static(TANH_POLY)
+        p = c[9]
+        for i in ti.static(range(8, -1, -1)):
+            p = c[i] + z * p
+        t = a + a * z * p
+    elif a < TANH_ONE:
+        E = ti.exp(-2.0 * a)
+        t = (1.0 - E) / (1.0 + E)
+    return ti.select(x < 0.0, -t, t)
+
+
 @ti.func
 def rotation(k, q):
     """Rodrigues: rotation by angle q about the unit axis k."""

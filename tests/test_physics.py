@@ -214,3 +214,29 @@ def test_joint_sin_cos_agrees_with_libm_and_is_exactly_odd_and_even():
     n = len(q) // 2
     assert np.array_equal(s[n:], -s[:n]) and np.array_equal(c[n:], c[:n])
     assert np.mean(s == np.sin(q)) > 0.8         # mostly the same bits as libm
+
+
+def test_servo_tanh_agrees_with_libm_and_is_exactly_odd():
+    """kernels/spatial.py tanh (a fitted polynomial below 0.55, one exp above), which the torque
+    cap of the velocity-controlled position servos uses: within 2 ulp of numpy's tanh on small,
+    moderate and saturating arguments, 1 beyond 22, and tanh(-x) = -tanh x bit for bit."""
+    import taichi as ti
+    from taichi_so.kernels import spatial as sp
+
+    ts.runtime.ensure_init()
+
+    @ti.kernel
+    def evaluate(x: ti.types.ndarray(), t: ti.types.ndarray()):
+        for i in range(x.shape[0]):
+            t[i] = sp.tanh(x[i])
+
+    rng = np.random.default_rng(6)
+    x = np.concatenate([rng.uniform(0, 1, 20000), rng.uniform(0, 30, 20000), np.logspace(-300, 1, 2000),
+                        np.nextafter(0.55, [0, 1]), np.nextafter(22.0, [0, 30]), [0.0, 0.55, 22.0, 1e300]])
+    x = np.concatenate([x, -x])
+    t = np.zeros_like(x)
+    evaluate(x, t)
+    ref = np.tanh(x)
+    assert np.all(np.abs(t - ref) <= 2 * np.spacing(np.abs(ref))) and np.all(t[np.abs(x) >= 22.0] == np.sign(x[np.abs(x) >= 22.0]))
+    n = len(x) // 2
+    assert np.array_equal(t[n:], -t[:n])
