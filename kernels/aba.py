@@ -35,15 +35,16 @@ def capped_actuator(w: ti.template(), e, b, D, u):
 def articulated_body(m: ti.template(), w: ti.template(), e, nb: ti.template(), floating: ti.template()):
     for i in range(nb):
         b = nb - 1 - i
-        IA = w.IA[e, b]
+        IAs = w.IA[e, b]
         pA = w.pA[e, b]
         n = m.child_count[b]
         if n > 0:
             cs = m.child_start[b]
             sp.tree_sum(w.Ia, e, cs, n)
             sp.tree_sum(w.pa, e, cs, n)
-            IA = IA + w.Ia[e, cs]
+            IAs = IAs + w.Ia[e, cs]
             pA = pA + w.pa[e, cs]
+        IA = sp.sym_unpack(IAs)
         if b > 0:
             S = w.S[e, b]
             U = IA @ S
@@ -52,7 +53,7 @@ def articulated_body(m: ti.template(), w: ti.template(), e, nb: ti.template(), f
             D, u = capped_actuator(w, e, b, D, u)
             U_D = U * (1.0 / D)          # one division, not 36 (the divisions cost 3 % of a step)
             Ia = IA - U.outer_product(U_D)
-            w.Ia[e, b] = Ia
+            w.Ia[e, b] = sp.sym_pack(Ia)
             w.pa[e, b] = pA + Ia @ w.c[e, b] + U_D * u
             w.U[e, b] = U
             w.D[e, b] = D

@@ -14,7 +14,7 @@ from . import spatial as sp
 from .momentum import totals_t
 
 DTYPES = {"i32": ti.i32, "u32": ti.u32, "f64": ti.f64, "vec3": sp.vec3, "vec4": sp.vec4, "vec6": sp.vec6,
-          "mat3": sp.mat3, "mat6": sp.mat6, "totals": totals_t}
+          "mat3": sp.mat3, "mat6": sp.mat6, "sym6": sp.sym6, "totals": totals_t}
 
 
 @ti.data_oriented

@@ -111,7 +111,7 @@ def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb:
         if m.massless[e, b] == 0:
             f = sp.wrench_at(w.com_w[e, b], sp.vec3(0.0, 0.0, m.mass[e, b] * m.gravity[e]))
             v = w.v[e, b]
-            bias = sp.cross_force(v, w.IA[e, b] @ v)   # with the rigid inertia, before the impedances
+            bias = sp.cross_force(v, sp.sym_unpack(w.IA[e, b]) @ v)   # with the rigid inertia, before the impedances
         n = m.contact_count[b]
         cs = m.contact_start[b]
         pressed = False             # a body none of whose spheres touches skips its contact sums
@@ -119,7 +119,9 @@ def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb:
             pressed = pressed or sphere_depth(m, w, e, b, cs + i, origin[2])[1] > 0.0
         if pressed:
             for i in range(n):
-                w.wc[e, cs + i], w.wcI[e, cs + i] = ground_contact(m, w, e, b, cs + i, origin[2], hi)
+                wrench, imp = ground_contact(m, w, e, b, cs + i, origin[2], hi)
+                w.wc[e, cs + i] = wrench
+                w.wcI[e, cs + i] = sp.sym_pack(imp)
             sp.tree_sum(w.wc, e, cs, n)
             sp.tree_sum(w.wcI, e, cs, n)
             f = f + w.wc[e, cs]
@@ -132,5 +134,5 @@ def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb:
         fr, ir = rope_wrench(m, w, e, r, origin, hi)
         w.fext[e, b] = w.fext[e, b] + fr
         w.pA[e, b] = w.pA[e, b] - fr
-        w.IA[e, b] = w.IA[e, b] + ir
+        w.IA[e, b] = w.IA[e, b] + sp.sym_pack(ir)
         w.impeded[e, b] = 2

@@ -82,4 +82,4 @@ def forward_kinematics(m: ti.template(), s: ti.template(), w: ti.template(), e, 
         w.v[e, b] = v
         cw = p + R @ m.com[e, b]
         w.com_w[e, b] = cw
-        w.IA[e, b] = body_inertia(m, e, b, R, cw)
+        w.IA[e, b] = sp.sym_pack(body_inertia(m, e, b, R, cw))

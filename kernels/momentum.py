@@ -58,7 +58,7 @@ def system_totals(m: ti.template(), w: ti.template(), e, nb: ti.template()):
     """[h_O | sum m_b com_b | I_O] over all bodies. Reads Scratch v, com_w and IA, which must
     hold the rigid inertias (right after forward kinematics); writes Scratch mom."""
     for b in range(nb):
-        Ib = w.IA[e, b]
+        Ib = sp.sym_unpack(w.IA[e, b])
         f = Ib @ w.v[e, b]
         mc = m.mass[e, b] * w.com_w[e, b]
         w.mom[e, b] = totals_t(f[0], f[1], f[2], f[3], f[4], f[5], mc[0], mc[1], mc[2],
@@ -77,10 +77,10 @@ def contact_rate(m: ti.template(), w: ti.template(), e, nb: ti.template()):
         f = sp.vec6(0.0)
         if w.impeded[e, b] == 1:
             cs = m.contact_start[b]
-            f = w.wc[e, cs] - w.wcI[e, cs] @ w.a[e, b]
+            f = w.wc[e, cs] - sp.sym_unpack(w.wcI[e, cs]) @ w.a[e, b]
         elif w.impeded[e, b] == 2:
             gravity = sp.wrench_at(w.com_w[e, b], sp.vec3(0.0, 0.0, m.mass[e, b] * m.gravity[e]))
-            f = w.fext[e, b] - gravity - (w.IA[e, b] - rigid_inertia(m, w, e, b)) @ w.a[e, b]
+            f = w.fext[e, b] - gravity - (sp.sym_unpack(w.IA[e, b]) - rigid_inertia(m, w, e, b)) @ w.a[e, b]
         w.ext[e, b] = f
     return subtree_sum(m, w.ext, e, nb)
 

@@ -10,6 +10,27 @@ vec4 = ti.types.vector(4, ti.f64)
 vec6 = ti.types.vector(6, ti.f64)
 mat3 = ti.types.matrix(3, 3, ti.f64)
 mat6 = ti.types.matrix(6, 6, ti.f64)
+sym6 = ti.types.vector(21, ti.f64)     # a symmetric 6x6 stored as its lower triangle, row by row
+SYM = [(i, j) for i in range(6) for j in range(i + 1)]
+
+
+@ti.func
+def sym_pack(A):
+    """The lower triangle of A (i >= j), the storage of the Scratch inertias: 21 numbers
+    instead of 36 to store, load and add (what is left of the step is mostly such traffic)."""
+    return sym6([A[i, j] for i, j in ti.static(SYM)])
+
+
+@ti.func
+def sym_unpack(v):
+    """The symmetric 6x6 whose lower triangle is v (both triangles from the same numbers)."""
+    A = mat6(0.0)
+    for k in ti.static(range(21)):
+        i, j = ti.static(SYM[k])
+        A[i, j] = v[k]
+        if ti.static(i != j):
+            A[j, i] = v[k]
+    return A
 
 
 @ti.func

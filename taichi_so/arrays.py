@@ -6,7 +6,7 @@ not match MODEL_ARRAYS is an error at start-up.
 ARRAYS rows: (group, name, dtype, shape, source).
   group   model (constant per batch), state (the trajectory), io (controller input/output and
           the record buffer), scratch (recomputed every substep)
-  dtype   i32, u32, f64, vec3, vec4, vec6, mat3, mat6, totals (kernels/momentum.totals_t)
+  dtype   i32, u32, f64, vec3, vec4, vec6, mat3, mat6, sym6 (kernels/spatial.py), totals (kernels/momentum.totals_t)
   shape   size symbols after the env axis: nb segments, nc contact spheres, ns sensors, nm motors,
           nr ropes, map (map-world channels), slots / channels (the record buffer); () one
           value per env. A size of 0 allocates 1 (Taichi has no empty dense).
@@ -87,15 +87,15 @@ ARRAYS = (
     (SCRATCH, "p", "vec3", ("nb",), "work"),
     (SCRATCH, "com_w", "vec3", ("nb",), "work"),
     *[(SCRATCH, name, "vec6", ("nb",), "work") for name in ("S", "v", "c", "pA", "pa", "U", "a", "fext")],
-    (SCRATCH, "IA", "mat6", ("nb",), "work"),
-    (SCRATCH, "Ia", "mat6", ("nb",), "work"),
+    (SCRATCH, "IA", "sym6", ("nb",), "work"),         # symmetric 6x6 inertias by their lower triangles
+    (SCRATCH, "Ia", "sym6", ("nb",), "work"),
     *[(SCRATCH, name, "f64", ("nb",), "work") for name in ("D", "u", "tau", "dimp", "qdd", "act_tau", "act_dimp",
                                                            "act_cap")],
     (SCRATCH, "impeded", "i32", ("nb",), "work"),       # 1: IA carries contact impedance, 2: a rope too (forces.py)
     (SCRATCH, "mom", "totals", ("nb",), "work"),        # per-body momentum terms (kernels/momentum.py)
     (SCRATCH, "ext", "vec6", ("nb",), "work"),          # per-body contact and rope wrench on the step (momentum.py)
     (SCRATCH, "wc", "vec6", ("nc",), "work"),
-    (SCRATCH, "wcI", "mat6", ("nc",), "work"),          # contact impedances h J^T B J (kernels/forces.py)
+    (SCRATCH, "wcI", "sym6", ("nc",), "work"),          # contact impedances h J^T B J (kernels/forces.py)
 )
 
 # state arrays whose reset value is a compiled model array (the others reset to zero)
@@ -154,7 +154,7 @@ def check_model(model, source):
 def check_table(table=ARRAYS):
     """Each (group, name) once, known dtypes, sizes and sources."""
     seen = set()
-    dtypes = {"i32", "u32", "f64", "vec3", "vec4", "vec6", "mat3", "mat6", "totals"}
+    dtypes = {"i32", "u32", "f64", "vec3", "vec4", "vec6", "mat3", "mat6", "sym6", "totals"}
     sizes = {"nb", "nc", "ns", "nm", "nr", "map", "slots", "channels"}
     sources = {"topology", "model", "run", "derived", "reset", "seed", "work"}
     for group, name, dtype, shape, src in table:
