@@ -19,11 +19,12 @@ h^2 kp on the ABA pivot. The run parameter contact_implicit (theta, 0..1) scales
 of this; theta = 0 is the explicit law.
 
 Positions are relative to the base origin (see kinematics); world heights add base_pos.
-Reads Scratch R, p, v, com_w, IA (the rigid inertias). Writes Scratch impeded (1 where IA
-now carries a contact impedance, the tree sum wcI[contact_start], and F0 a contact wrench, wc[contact_start];
-2 where a rope acts too; read by kernels/momentum.py), fext (external wrench
-F0 about the base origin), pA = v x_f (I v) - fext (the bias force that starts the
-articulated-body backward pass) and adds h (contact + rope impedance) to IA. Contact wrenches
+Reads Scratch R, p, v, com_w, IA (the rigid inertias) and pA (v x_f (I v), from forward
+kinematics). Writes Scratch impeded (1 where IA now carries a contact impedance, the tree sum
+wcI[contact_start], and F0 a contact wrench, wc[contact_start]; 2 where a rope acts too; read
+by kernels/momentum.py), fext (external wrench F0 about the base origin), pA = v x_f (I v) -
+fext (the bias force that starts the articulated-body backward pass) and adds h (contact +
+rope impedance) to IA. Contact wrenches
 and impedances of one body are summed by the pairwise tree (mirror partners first); a body
 none of whose spheres is pressed into the ground skips them (Scratch wc, wcI keep old values).
 """
@@ -107,11 +108,8 @@ def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb:
     hi = h * m.contact_implicit[e]
     for b in range(nb):
         f = sp.vec6(0.0)
-        bias = sp.vec6(0.0)
         if m.massless[e, b] == 0:
             f = sp.wrench_at(w.com_w[e, b], sp.vec3(0.0, 0.0, m.mass[e, b] * m.gravity[e]))
-            v = w.v[e, b]
-            bias = sp.cross_force(v, sp.sym_unpack(w.IA[e, b]) @ v)   # with the rigid inertia, before the impedances
         n = m.contact_count[b]
         cs = m.contact_start[b]
         pressed = False             # a body none of whose spheres touches skips its contact sums
@@ -128,7 +126,7 @@ def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb:
             w.IA[e, b] = w.IA[e, b] + w.wcI[e, cs]
         w.impeded[e, b] = 1 if pressed else 0
         w.fext[e, b] = f
-        w.pA[e, b] = bias - f
+        w.pA[e, b] = w.pA[e, b] - f      # the velocity-product force from forward kinematics
     for r in range(nr):
         b = m.rope_seg[r]
         fr, ir = rope_wrench(m, w, e, r, origin, hi)

@@ -7,9 +7,11 @@ lies on the mirror plane, so mirror exactness is kept.
 
 R_b = R_parent J_b Rot(k_b, q_b) (revolute) or R_parent J_b (prismatic), where J_b is the
 fixed parent-to-child rotation at q = 0 and k_b the joint axis; body frames sit at their
-joints. Writes Scratch R, p, com_w, S, v, c and IA (= the body's own spatial inertia).
-`velocities` recomputes only v and c, for a new base velocity at unchanged poses (the momentum
-projection's), with the same operations as the full pass, so both give the same bits.
+joints. Writes Scratch R, p, com_w, S, v, c, IA (= the body's own spatial inertia) and pA
+(= its velocity-product force v x_f (I v), while the inertia is at hand; kernels/forces.py
+subtracts the external wrench). `velocities` recomputes only v, c and pA, for a new base
+velocity at unchanged poses (the momentum projection's), with the same operations as the full
+pass, so both give the same bits.
 """
 import taichi as ti
 
@@ -27,14 +29,26 @@ def joint_velocity(w: ti.template(), e, parent, S, qd):
 
 
 @ti.func
+def velocity_bias(m: ti.template(), e, b, I, v):
+    """v x_f (I v) of body b, from its stored inertia I (Scratch IA's packed form); 0 without mass."""
+    out = sp.vec6(0.0)
+    if m.massless[e, b] == 0:
+        out = sp.cross_force(v, sp.sym_unpack(I) @ v)
+    return out
+
+
+@ti.func
 def velocities(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template()):
-    """Scratch v and c from the base velocity and joint rates, at the poses (Scratch S) of the
-    last forward_kinematics."""
-    w.v[e, 0] = s.base_vel[e]
+    """Scratch v, c and pA from the base velocity and joint rates, at the poses (Scratch S, IA)
+    of the last forward_kinematics."""
+    v0 = s.base_vel[e]
+    w.v[e, 0] = v0
+    w.pA[e, 0] = velocity_bias(m, e, 0, w.IA[e, 0], v0)
     for b in range(1, nb):
         v, cb = joint_velocity(w, e, m.parent[b], w.S[e, b], s.qd[e, b])
         w.v[e, b] = v
         w.c[e, b] = cb
+        w.pA[e, b] = velocity_bias(m, e, b, w.IA[e, b], v)
 
 
 @ti.func
@@ -82,4 +96,6 @@ def forward_kinematics(m: ti.template(), s: ti.template(), w: ti.template(), e, 
         w.v[e, b] = v
         cw = p + R @ m.com[e, b]
         w.com_w[e, b] = cw
-        w.IA[e, b] = sp.sym_pack(body_inertia(m, e, b, R, cw))
+        I = sp.sym_pack(body_inertia(m, e, b, R, cw))
+        w.IA[e, b] = I
+        w.pA[e, b] = velocity_bias(m, e, b, I, v)
