@@ -24,9 +24,9 @@ kinematics). Writes Scratch impeded (1 where IA now carries a contact impedance,
 wcI[contact_start], and F0 a contact wrench, wc[contact_start]; 2 where a rope acts too; read
 by kernels/momentum.py), fext (external wrench F0 about the base origin), pA = v x_f (I v) -
 fext (the bias force that starts the articulated-body backward pass) and adds h (contact +
-rope impedance) to IA. Contact wrenches
-and impedances of one body are summed by the pairwise tree (mirror partners first); a body
-none of whose spheres is pressed into the ground skips them (Scratch wc, wcI keep old values).
+rope impedance) to IA. Contact wrenches and impedances of one body are summed by the pairwise
+tree (mirror partners first); a body none of whose spheres is pressed into the ground skips
+them (Scratch wc, wcI keep old values).
 """
 import taichi as ti
 

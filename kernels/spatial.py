@@ -149,8 +149,9 @@ def sin_cos(q):
     return ti.select(q < 0.0, -sn, sn), cs
 
 
-# tanh: below TANH_POLY_END a x + x^3 P(x^2) fitted to tanh (degree 9 in x^2, relative error under
-# 1.5e-16 against extended precision), above it (1 - E) / (1 + E) with E = exp(-2|x|)
+# tanh: below TANH_POLY_END x + x^3 P(x^2), P of degree 9 fitted by weighted least squares to
+# extended-precision tanh on 4000 Chebyshev points (relative error under 1.5e-16), above it
+# (1 - E) / (1 + E) with E = exp(-2|x|)
 TANH_POLY = (-3.3333333333332466e-01, 1.3333333333186267e-01, -5.3968253883332505e-02, 2.1869486125132103e-02,
              -8.8631962937939560e-03, 3.5917327053524182e-03, -1.4532754640732468e-03, 5.7929763402082990e-04,
              -2.1054636986086558e-04, 5.1179359645156835e-05)
