@@ -101,8 +101,6 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     a = ap.parse_args(argv)
     q = 1 if a.quick else 0
-    for b, n in BODIES.items():          # compile each shape before anything is timed
-        taichi_row(b, n[q], a.threads, MIN_WALL[q] / 5)
     searched = {r["body"]: r for r in mj.mujoco_rows(a.threads, a.quick)}
     ours, theirs, ratios = {}, {}, {}
     for b, n in BODIES.items():

@@ -120,7 +120,12 @@ SIN_COS_REDUCED = 8.0e5        # |q| beyond this (n >= 2^19): libm's sin and cos
 
 @ti.func
 def _poly(z, c: ti.template()):
-    return c[0] + z * (c[1] + z * (c[2] + z * (c[3] + z * (c[4] + z * c[5]))))
+    """c[0] + z (c[1] + z (c[2] + ...)) by Horner's rule, unrolled (sin_cos and tanh)."""
+    n = ti.static(len(c))
+    p = c[n - 1]
+    for i in ti.static(range(n - 2, -1, -1)):
+        p = c[i] + z * p
+    return p
 
 
 @ti.func
@@ -167,11 +172,7 @@ def tanh(x):
     t = 1.0
     if a < TANH_POLY_END:
         z = a * a
-        c = ti.static(TANH_POLY)
-        p = c[9]
-        for i in ti.static(range(8, -1, -1)):
-            p = c[i] + z * p
-        t = a + a * z * p
+        t = a + a * z * _poly(z, ti.static(TANH_POLY))
     elif a < TANH_ONE:
         E = ti.exp(-2.0 * a)
         t = (1.0 - E) / (1.0 + E)
