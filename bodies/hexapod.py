@@ -53,8 +53,8 @@ gaits within 1 cm (0.0 mm, 0.8 mm, 8.6 mm off; the drop 0.3 mm). At 2 ms the dro
 (friction gain 1/slip = 100 N s/m: h < 2 m / c = 80 us; at 1 ms the robot ended crouching); the
 contact is now implicit (docs/physics.md). Over an ensemble of 16 such gaits
 (benchmarks/hexapod_step_study.py) the gaits whose fine references agree are 8.2 mm RMS off at
-1 ms and 14.2 mm at 2 ms; on 64 gaits 11.6, 13.4 and 23.8 mm at 0.25, 1 and 2 ms, so 1 ms sits at
-the floor that even 0.25 ms reaches and 2 ms is twice it. The robot is multistable under these
+1 ms and 14.2 mm at 2 ms; on 64 gaits 11.6, 13.4 and 23.8 mm at 0.25, 1 and 2 ms (a few gaits
+that change basin dominate; the median error is 2, 7 and 10.5 mm). The robot is multistable under these
 commands, and some gaits' mean heights differ by centimetres between fine references
 (docs/physics.md, "The hexapod's step").
 
