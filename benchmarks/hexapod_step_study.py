@@ -11,8 +11,10 @@ under a change that is tiny on the scale of the physics. The script therefore se
                       lie within REPRODUCIBLE (3 mm, a third of the test's 1 cm tolerance);
                       only for them is "agrees with the reference" a meaningful question
   per step            the ensemble mean height minus the 0.05 ms one; over the reproducible
-                      gaits the mean signed error (bias), the RMS error and how many lie within
-                      TOLERANCE (1 cm) of the 0.05 ms reference
+                      gaits the mean signed error (bias), the RMS error, the median absolute
+                      error and how many lie within TOLERANCE (1 cm) of the 0.05 ms reference.
+                      A few gaits that change basin at some step (by centimetres, at 0.25 ms
+                      too) dominate the RMS; the median shows the step error of the others
 
     python benchmarks/hexapod_step_study.py               # -> benchmarks/out/hexapod_step_study.json
     python benchmarks/hexapod_step_study.py --quick       # 4 gaits, 2 s, two steps (smoke test)
@@ -80,6 +82,7 @@ def study(phases, seconds, steps, references, start, params=None, engine="taichi
         e = err[keep]
         table.append(dict(step=h, ensemble_offset=float(err.mean()), bias=float(e.mean()) if e.size else None,
                           rms=float(np.sqrt((e ** 2).mean())) if e.size else None,
+                          median=float(np.median(np.abs(e))) if e.size else None,
                           within=int((np.abs(e) <= TOLERANCE).sum()), worst=float(np.abs(e).max()) if e.size else None))
     return rows, spread, keep, table
 
@@ -126,13 +129,14 @@ def main(argv=None):
     print(f"\nreproducible gaits (references within {REPRODUCIBLE * 1e3:g} mm): {int(keep.sum())} of {len(phases)}: "
           + ", ".join(f"{p:.2f}" for p in phases[keep]) + " rad")
     print(f"references' spread per gait [mm]: " + " ".join(f"{s * 1e3:.1f}" for s in spread))
-    print(f"\n| step | ensemble mean - 0.05 ms [mm] | reproducible gaits: bias [mm] | RMS [mm] | worst [mm] | within {TOLERANCE * 1e2:g} cm |")
-    print("|---|---|---|---|---|---|")
+    print(f"\n| step | ensemble mean - 0.05 ms [mm] | reproducible gaits: bias [mm] | RMS [mm] | median [mm] | worst [mm] | "
+          f"within {TOLERANCE * 1e2:g} cm |")
+    print("|---|---|---|---|---|---|---|")
     n = int(keep.sum())
     for r in table:
         f = (lambda x, sign="+": "" if x is None else f"{x * 1e3:{sign}.1f}")
         print(f"| {r['step'] * 1e3:.3g} ms | {f(r['ensemble_offset'])} | {f(r['bias'])} | {f(r['rms'], '')} | "
-              f"{f(r['worst'], '')} | {r['within']} of {n} |")
+              f"{f(r['median'], '')} | {f(r['worst'], '')} | {r['within']} of {n} |")
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
     tmp.write_text(json.dumps(dict(date=datetime.date.today().isoformat(), engine=a.engine, phases=phases.tolist(), seconds=seconds,

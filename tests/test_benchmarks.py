@@ -4,6 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -31,6 +33,11 @@ def test_hexapod_step_study_quick_writes_its_table(tmp_path):
     for r in result["rows"]:
         assert r["diverged"] == 0 and all(0.05 < z < 1.0 for z in r["heights"])   # a standing trunk
     assert [r["step"] for r in result["table"]] == [1e-3, 2e-3]
+    heights = {r["step"]: np.array(r["heights"]) for r in result["rows"]}
+    keep = np.array(result["reproducible_gaits"])
+    for r in result["table"]:             # the median of the reproducible gaits' absolute errors
+        e = np.abs(heights[r["step"]] - heights[5e-5])[keep]
+        assert r["median"] == (float(np.median(e)) if e.size else None)
     assert len(result["reproducible_gaits"]) == 4
     assert "reproducible gaits" in proc.stdout and "| 2 ms |" in proc.stdout
 
