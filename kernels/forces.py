@@ -7,8 +7,9 @@ F(v_x + dv) = F0 - B dv with dv = h (J a + w x v_c) the velocity change over the
 sphere's contact point (v_c: the velocity of the sphere's centre); F0 takes the known part
 h w x v_c, the impedance the part h J a. The
 normal force includes its own spring's position change, so F0_n = k depth - (c + h k) v_z
-and B_nn = c + h k; friction is a damper of gain g = min(1/slip, mu F0_n / v_t), F0_t = -g v_t,
-B_tt = g. The normal impedance acts while the sphere is compressed (depth > 0), also in a step
+and B_nn = c + h k; friction is a damper of gain g = min(1/slip, mu F0_n / v_e), F0_t = -g v_t,
+B_tt = g, where v_e is the slip speed predicted for the step's end from the body's acceleration
+of the previous step (v_t + h J a_prev, tangential part; State a). The normal impedance acts while the sphere is compressed (depth > 0), also in a step
 whose F0_n is clipped at 0 (separating faster than the spring pushes): deciding it on F0_n
 instead makes a light body on a strong damper cycle contact on / off with period 2 (a 4 g
 sphere at 5 ms rested 0.6 mm too deep with v_z = -+g h / 2). A rope of tension T = k (L - rest) - c dL/dt gets F0 = (T - h k v.n) n and
@@ -20,7 +21,7 @@ of this; theta = 0 is the explicit law.
 
 Positions are relative to the base origin (see kinematics); world heights add base_pos.
 Reads Scratch R, p, v, com_w, IA (the rigid inertias) and pA (v x_f (I v), from forward
-kinematics). Writes Scratch impeded (1 where IA now carries a contact impedance, the tree sum
+kinematics), and State a. Writes Scratch impeded (1 where IA now carries a contact impedance, the tree sum
 wcI[contact_start], and F0 a contact wrench, wc[contact_start]; 2 where a rope acts too; read
 by kernels/momentum.py), fext (external wrench F0 about the base origin), pA = v x_f (I v) -
 fext (the bias force that starts the articulated-body backward pass) and adds h (contact +
@@ -42,7 +43,7 @@ def sphere_depth(m: ti.template(), w: ti.template(), e, b, c, height):
 
 
 @ti.func
-def ground_contact(m: ti.template(), w: ti.template(), e, b, c, height, hi):
+def ground_contact(m: ti.template(), s: ti.template(), w: ti.template(), e, b, c, height, hi):
     """Wrench F0 and impedance B (6x6, about the base origin) of contact sphere c of body b on
     the ground plane z = 0 (`height`: the base origin's world z; hi = theta h)."""
     v = w.v[e, b]
@@ -63,7 +64,12 @@ def ground_contact(m: ti.template(), w: ti.template(), e, b, c, height, hi):
         fn = ti.max(k * depth - bn * vx[2], 0.0)
         gain = 0.0
         if fn > 0.0:
-            vt = ti.sqrt(vx[0] * vx[0] + vx[1] * vx[1])
+            # the friction regime and gain are taken at the slip predicted for the step's end,
+            # with the body's acceleration of the previous step (State a): a slide that slows
+            # within the step keeps a force near mu f_n (docs/physics.md "Predicted branches")
+            ap = s.a[e, b]
+            ve = vx + hi * (sp.bottom(ap) + sp.top(ap).cross(x))
+            vt = ti.sqrt(ve[0] * ve[0] + ve[1] * ve[1])
             inv_slip = 1.0 / ti.max(m.contact_slip[e, c], m.slip_min[e])
             gain = inv_slip
             fmax = m.contact_mu[e, c] * fn
@@ -117,7 +123,7 @@ def external_forces(m: ti.template(), s: ti.template(), w: ti.template(), e, nb:
             pressed = pressed or sphere_depth(m, w, e, b, cs + i, origin[2])[1] > 0.0
         if pressed:
             for i in range(n):
-                wrench, imp = ground_contact(m, w, e, b, cs + i, origin[2], hi)
+                wrench, imp = ground_contact(m, s, w, e, b, cs + i, origin[2], hi)
                 w.wc[e, cs + i] = wrench
                 w.wcI[e, cs + i] = sp.sym_pack(imp)
             sp.tree_sum(w.wc, e, cs, n)

@@ -16,7 +16,7 @@ def integrate(s: ti.template(), w: ti.template(), e, nb: ti.template(), floating
         s.qd[e, b] = qd
         s.q[e, b] = s.q[e, b] + h * qd
     if ti.static(floating):
-        v, a = s.base_vel[e], w.a[e, 0]
+        v, a = s.base_vel[e], s.a[e, 0]
         om, vp = sp.top(v), sp.bottom(v)
         om_new = om + h * sp.top(a)
         vp_new = vp + h * (sp.bottom(a) + om.cross(vp))

@@ -67,20 +67,20 @@ def system_totals(m: ti.template(), w: ti.template(), e, nb: ti.template()):
 
 
 @ti.func
-def contact_rate(m: ti.template(), w: ti.template(), e, nb: ti.template()):
+def contact_rate(m: ti.template(), s: ti.template(), w: ti.template(), e, nb: ti.template()):
     """The wrench about the base origin that the step's contacts and ropes exert: sum_b (F0_b -
     gravity_b - Z_b a_b) over the bodies whose Scratch IA carries an impedance Z_b (Scratch
     impeded: 1, contacts alone, F0_b - gravity_b and Z_b their tree sums in Scratch wc and wcI;
     2, a rope too, Z_b = IA_b - I_b; the others feel gravity alone). Reads Scratch impeded, wc,
-    wcI, fext, IA, a, R, com_w; writes Scratch ext."""
+    wcI, fext, IA, R, com_w and State a (this step's accelerations); writes Scratch ext."""
     for b in range(nb):
         f = sp.vec6(0.0)
         if w.impeded[e, b] == 1:
             cs = m.contact_start[b]
-            f = w.wc[e, cs] - sp.sym_unpack(w.wcI[e, cs]) @ w.a[e, b]
+            f = w.wc[e, cs] - sp.sym_unpack(w.wcI[e, cs]) @ s.a[e, b]
         elif w.impeded[e, b] == 2:
             gravity = sp.wrench_at(w.com_w[e, b], sp.vec3(0.0, 0.0, m.mass[e, b] * m.gravity[e]))
-            f = w.fext[e, b] - gravity - (sp.sym_unpack(w.IA[e, b]) - rigid_inertia(m, w, e, b)) @ w.a[e, b]
+            f = w.fext[e, b] - gravity - (sp.sym_unpack(w.IA[e, b]) - rigid_inertia(m, w, e, b)) @ s.a[e, b]
         w.ext[e, b] = f
     return subtree_sum(m, w.ext, e, nb)
 
@@ -110,7 +110,7 @@ def momentum_targets(m: ti.template(), s: ti.template(), w: ti.template(), e, nb
     """The targets (P, C, L) one physics step on, from the step's accelerations (after ABA, before
     integration: the base origin is still the step's start)."""
     M = m.total_mass[e]
-    r = contact_rate(m, w, e, nb)
+    r = contact_rate(m, s, w, e, nb)
     F = sp.bottom(r)
     arm = C - s.base_pos[e]
     P_next = P + h * (F + sp.vec3(0.0, 0.0, M * m.gravity[e]))

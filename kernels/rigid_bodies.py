@@ -95,7 +95,7 @@ class RigidBodies:
         external_forces(m, s, w, e, nb, nr, h)
         joint_torques(m, s, io, w, e, nb, h)
         for solve in range(2):
-            articulated_body(m, w, e, nb, self.floating)
+            articulated_body(m, s, w, e, nb, self.floating)
             if solve == 1 or catch_crossing_stops(m, s, w, e, nb, h) == 0:
                 break
 

@@ -108,7 +108,8 @@ class Engine:
     @ti.kernel
     def accelerations(self, h: ti.f64, n_envs: ti.i32):
         """qdd and the base acceleration for the current state and io.target, without integrating
-        (scratch a[e, 0] and qdd); for tests against independent dynamics."""
+        (into State a and Scratch qdd; Simulation.accelerations puts State a back); for tests
+        against independent dynamics."""
         for i in range(self.loop.iterations):
             e = self.loop.env(i, n_envs)
             if e < n_envs:

@@ -70,6 +70,7 @@ ARRAYS = (
     (STATE, "q", "f64", ("nb",), "reset"),
     (STATE, "qd", "f64", ("nb",), "reset"),
     (STATE, "servo_i", "f64", ("nb",), "reset"),
+    (STATE, "a", "vec6", ("nb",), "reset"),             # body accelerations of the last step (kernels/aba.py)
     (STATE, "noise_m", "f64", ("ns",), "reset"),
     (STATE, "step", "i32", (), "reset"),
     (STATE, "seed", "u32", (), "seed"),
@@ -86,7 +87,7 @@ ARRAYS = (
     (SCRATCH, "R", "mat3", ("nb",), "work"),
     (SCRATCH, "p", "vec3", ("nb",), "work"),
     (SCRATCH, "com_w", "vec3", ("nb",), "work"),
-    *[(SCRATCH, name, "vec6", ("nb",), "work") for name in ("S", "v", "c", "pA", "pa", "U", "a", "fext")],
+    *[(SCRATCH, name, "vec6", ("nb",), "work") for name in ("S", "v", "c", "pA", "pa", "U", "fext")],
     (SCRATCH, "IA", "sym6", ("nb",), "work"),         # symmetric 6x6 inertias by their lower triangles
     (SCRATCH, "Ia", "sym6", ("nb",), "work"),
     *[(SCRATCH, name, "f64", ("nb",), "work") for name in ("D", "u", "tau", "dimp", "qdd", "act_tau", "act_dimp",

@@ -292,7 +292,9 @@ class Simulation:
         fields = self._state_fields()
         missing = [k for k in list(fields) + ["time_step"] if k not in snap]
         if missing:
-            raise SnapshotError(f"{source}: missing field '{missing[0]}'")
+            why = (" (the body accelerations of the last step, part of the state since 2026-12-18: a snapshot of an "
+                   "older version cannot continue its run)" if missing[0] == "a" else "")
+            raise SnapshotError(f"{source}: missing field '{missing[0]}'{why}")
         for name, f in fields.items():
             a = np.asarray(snap[name])
             want = (self.envs,) + transfer.shape_of(f)[1:]
@@ -320,6 +322,10 @@ class Simulation:
         v = snap["base_vel"]
         out["base_vel"] = np.concatenate([-v[:, :3] * M, v[:, 3:] * M], axis=1)
         nb = self.model.nb
+        a = snap["a"]                  # body accelerations: angular part a pseudovector, as base_vel
+        r = a.copy()
+        r[:, mm.body_partner] = np.concatenate([-a[:, :nb, :3] * M, a[:, :nb, 3:] * M], axis=2)
+        out["a"] = r
         for name in ("q", "qd", "servo_i", "io_target"):
             a = snap[name]
             r = a.copy()
@@ -380,8 +386,10 @@ class Simulation:
         base origin, as a fixed point) and joint accelerations (E x NB) of the current state,
         without integrating (h sets the implicit servo terms)."""
         self._activate()
+        kept = transfer.read([self.fields.state.a])[0]      # the predictor's data stays as it was
         self._engine.accelerations(h, self.envs)
-        a, qdd = self._read([self.fields.scratch.a, self.fields.scratch.qdd])
+        a, qdd = self._read([self.fields.state.a, self.fields.scratch.qdd])
+        transfer.put(self.fields.state.a, kept)
         return a[:, 0], qdd
 
     def observe(self):

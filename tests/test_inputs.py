@@ -87,6 +87,9 @@ def test_bad_snapshot_file(tmp_path):
     snap["q"] = snap["q"][:, :1]
     with pytest.raises(ts.SnapshotError, match=r"field 'q' has shape \(1, 1\)"):
         sim.restore(snap)
+    old = {k: v for k, v in sim.snapshot().items() if k != "a"}      # written before `a` was state
+    with pytest.raises(ts.SnapshotError, match="missing field 'a' \\(the body accelerations"):
+        sim.restore(old)
 
 
 def test_diverging_env_is_frozen_and_reported_while_others_go_on():
