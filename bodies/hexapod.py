@@ -46,17 +46,17 @@ upside down and turned it with an orientation operator, which is not built here.
 
 Step size: physics steps of 1 ms (RUN_DEFAULTS substeps=10 at dt=0.01), the largest at which the
 behaviour agrees with a 0.05 ms reference (tests/test_convergence.py): the standing height after
-the drop within 1 mm with all six feet loaded, and the mean trunk height of three gentle periodic
-gaits within 1 cm (0.0 mm, 0.8 mm, 8.6 mm off; the drop 0.3 mm). At 2 ms the drop still stands
-(0.65 mm) and the gaits are 9.9, 1.3 and 8.0 mm off the reference, but the first is 12.4 mm off a
-0.25 ms run, outside the tolerance. With the ground contact explicit the 4 g feet needed 0.1 ms
-(friction gain 1/slip = 100 N s/m: h < 2 m / c = 80 us; at 1 ms the robot ended crouching); the
-contact is now implicit (docs/physics.md). Over an ensemble of 16 such gaits
-(benchmarks/hexapod_step_study.py) the gaits whose fine references agree are 8.2 mm RMS off at
-1 ms and 14.2 mm at 2 ms; on 64 gaits 11.6, 13.4 and 23.8 mm at 0.25, 1 and 2 ms (a few gaits
-that change basin dominate; the median error is 2, 7 and 10.5 mm). The robot is multistable under these
-commands, and some gaits' mean heights differ by centimetres between fine references
-(docs/physics.md, "The hexapod's step").
+the drop within 2 mm with all six feet loaded, and the mean trunk height of three gentle periodic
+gaits within 1 cm (1.1, 1.6 and 9.7 mm off; the drop 0.28 mm). At 2 ms the drop still stands
+(0.35 mm) but the gaits are 12.2, 3.3 and 11.0 mm off; 1.25 ms fails on the third gait (11.0 mm),
+which is chaotic (its fine references differ by 2 cm). With the ground contact explicit the 4 g
+feet needed 0.1 ms (friction gain 1/slip = 100 N s/m: h < 2 m / c = 80 us; at 1 ms the robot
+ended crouching); the contact is now implicit (docs/physics.md). Over an ensemble of 128 such
+gaits (benchmarks/hexapod_step_study.py), the 54 whose fine references agree within 3 mm have a
+median error of 1.5, 2.8, 3.7 and 7.9 mm at 0.25, 1, 1.25 and 2 ms (44, 41 and 31 of them within
+1 cm at 1, 1.25 and 2 ms). The robot is multistable under these commands, and some gaits' mean
+heights differ by centimetres between fine references (docs/physics.md, "The hexapod's step" and
+"Predicted branches").
 
 Departures from LPZRobots, in short: passive tarsus and whisker joints are linear
 spring-dampers (the tarsus replaces a velocity servo held at 0 by the slope of its torque cap,
