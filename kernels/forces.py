@@ -5,29 +5,29 @@ contact and rope laws integrated implicitly (docs/physics.md, "Implicit contact"
 Each active contact's force is linearised in its point velocity v_x: the step uses
 F(v_x + dv) = F0 - B dv with dv = h (J a + w x v_c) the velocity change over the step of the
 sphere's contact point (v_c: the velocity of the sphere's centre); F0 takes the known part
-h w x v_c, the impedance the part h J a. The
-normal force includes its own spring's position change, so F0_n = k depth - (c + h k) v_z
-and B_nn = c + h k; friction is a damper of gain g = min(1/slip, mu F0_n / v_e), F0_t = -g v_t,
-B_tt = g, where v_e is the slip speed predicted for the step's end from the body's acceleration
-of the previous step (v_t + h J a_prev, tangential part; State a). The normal impedance acts while the sphere is compressed (depth > 0), also in a step
-whose F0_n is clipped at 0 (separating faster than the spring pushes): deciding it on F0_n
-instead makes a light body on a strong damper cycle contact on / off with period 2 (a 4 g
-sphere at 5 ms rested 0.6 mm too deep with v_z = -+g h / 2). A rope of tension T = k (L - rest) - c dL/dt gets F0 = (T - h k v.n) n and
-B = (c + h k) n n^T. For the body's equation this adds h J^T B J (a point impedance, 6x6
-about the base origin) to its articulated inertia and F0 to its external wrench: implicit
-Euler of the contact impedance inside the same O(n) ABA sweep, as the joint servos' h kd +
-h^2 kp on the ABA pivot. The run parameter contact_implicit (theta, 0..1) scales h in all
-of this; theta = 0 is the explicit law.
+h w x v_c, the impedance the part h J a. The normal force includes its own spring's position
+change, so F0_n = k depth - (c + h k) v_z and B_nn = c + h k; friction is a damper of gain
+g = min(1/slip, mu F0_n / v_e), F0_t = -g v_t, B_tt = g, where v_e is the slip speed predicted
+for the step's end from the body's acceleration of the previous step (v_t + h J a_prev,
+tangential part; State a). The normal impedance acts while the sphere is compressed
+(depth > 0), also in a step whose F0_n is clipped at 0 (separating faster than the spring
+pushes): deciding it on F0_n instead makes a light body on a strong damper cycle contact on /
+off with period 2 (a 4 g sphere at 5 ms rested 0.6 mm too deep with v_z = -+g h / 2). A rope
+of tension T = k (L - rest) - c dL/dt gets F0 = (T - h k v.n) n and B = (c + h k) n n^T. For
+the body's equation this adds h J^T B J (a point impedance, 6x6 about the base origin) to its
+articulated inertia and F0 to its external wrench: implicit Euler of the contact impedance
+inside the same O(n) ABA sweep, as the joint servos' h kd + h^2 kp on the ABA pivot. The run
+parameter contact_implicit (theta, 0..1) scales h in all of this; theta = 0 is the explicit law.
 
 Positions are relative to the base origin (see kinematics); world heights add base_pos.
 Reads Scratch R, p, v, com_w, IA (the rigid inertias) and pA (v x_f (I v), from forward
-kinematics), and State a. Writes Scratch impeded (1 where IA now carries a contact impedance, the tree sum
-wcI[contact_start], and F0 a contact wrench, wc[contact_start]; 2 where a rope acts too; read
-by kernels/momentum.py), fext (external wrench F0 about the base origin), pA = v x_f (I v) -
-fext (the bias force that starts the articulated-body backward pass) and adds h (contact +
-rope impedance) to IA. Contact wrenches and impedances of one body are summed by the pairwise
-tree (mirror partners first); a body none of whose spheres is pressed into the ground skips
-them (Scratch wc, wcI keep old values).
+kinematics), and State a. Writes Scratch impeded (1 where IA now carries a contact impedance,
+the tree sum wcI[contact_start], and F0 a contact wrench, wc[contact_start]; 2 where a rope
+acts too; read by kernels/momentum.py), fext (external wrench F0 about the base origin),
+pA = v x_f (I v) - fext (the bias force that starts the articulated-body backward pass) and
+adds h (contact + rope impedance) to IA. Contact wrenches and impedances of one body are
+summed by the pairwise tree (mirror partners first); a body none of whose spheres is pressed
+into the ground skips them (Scratch wc, wcI keep old values).
 """
 import taichi as ti
 

@@ -40,6 +40,12 @@ MAX_RECORD_DOUBLES = 4_000_000
 CAPACITY_STEP = 64
 
 
+def _mirror_motion(v, M):
+    """Spatial motion vectors (..., 6: angular, linear) under the mirror diag(M): the angular part
+    is a pseudovector (-M w), the linear part a vector (M v)."""
+    return np.concatenate([-v[..., :3] * M, v[..., 3:] * M], axis=-1)
+
+
 def capacity(envs: int) -> int:
     """The env count a batch is compiled for: envs rounded up to a multiple of CAPACITY_STEP.
     A Taichi kernel bakes its fields' shapes in, so every compiled shape costs seconds; batches
@@ -319,12 +325,10 @@ class Simulation:
         out["base_pos"] = snap["base_pos"] * M
         q = snap["base_quat"]
         out["base_quat"] = np.concatenate([q[:, :1], -q[:, 1:] * M], axis=1)
-        v = snap["base_vel"]
-        out["base_vel"] = np.concatenate([-v[:, :3] * M, v[:, 3:] * M], axis=1)
+        out["base_vel"] = _mirror_motion(snap["base_vel"], M)
         nb = self.model.nb
-        a = snap["a"]                  # body accelerations: angular part a pseudovector, as base_vel
-        r = a.copy()
-        r[:, mm.body_partner] = np.concatenate([-a[:, :nb, :3] * M, a[:, :nb, 3:] * M], axis=2)
+        r = snap["a"].copy()           # body accelerations, moved to the partner bodies
+        r[:, mm.body_partner] = _mirror_motion(snap["a"][:, :nb], M)
         out["a"] = r
         for name in ("q", "qd", "servo_i", "io_target"):
             a = snap[name]
