@@ -15,9 +15,14 @@ under a change that is tiny on the scale of the physics. The script therefore se
                       error and how many lie within TOLERANCE (1 cm) of the 0.05 ms reference.
                       A few gaits that change basin at some step (by centimetres, at 0.25 ms
                       too) dominate the RMS; the median shows the step error of the others
+With --settled T every run, references included, continues from the state that the 0.05 ms
+run has T seconds after the drop, instead of starting at the drop. The drop (the trunk lands
+on the ground at about 0.3 s and the robot pushes itself up) is where most gaits' references
+part, so this protocol asks how the gait itself depends on the step.
 
     python benchmarks/hexapod_step_study.py               # -> benchmarks/out/hexapod_step_study.json
     python benchmarks/hexapod_step_study.py --quick       # 4 gaits, 2 s, two steps (smoke test)
+    python benchmarks/hexapod_step_study.py --gaits 128 --settled 2 --out y.json   # the gait without the drop
     python benchmarks/hexapod_step_study.py --params '{"momentum_projection": 0}' --out x.json
     python benchmarks/hexapod_step_study.py --engine mujoco --out x.json   # the MJCF export in MuJoCo
 """
@@ -41,15 +46,30 @@ TOLERANCE = 0.01
 DT, EVERY = 0.01, 10          # control period [s]; one recorded row per EVERY control steps
 
 
-def gait_heights(h, phases, seconds, start=2.0, params=None):
-    """Mean trunk height of each gait (one env per phase step) at physics step h."""
+def _gaits(h, phases, params):
     import taichi_so as ts
     p = dict(amplitude=0.3, frequency=0.5, phase=phases, dt=DT, substeps=int(round(DT / h)), **(params or {}))
-    sim = ts.Simulation("hexapod", envs=len(phases), controller="sine", params=p)
+    return ts.Simulation("hexapod", envs=len(phases), controller="sine", params=p)
+
+
+def settled_state(phases, settled, params=None):
+    """The gaits' state `settled` seconds after the drop, run at the REFERENCE step: the shared
+    start of the settled protocol (--settled)."""
+    sim = _gaits(REFERENCE, phases, params)
+    sim.run(seconds=settled, record=("base",), record_every=EVERY)
+    return sim.snapshot()
+
+
+def gait_heights(h, phases, seconds, start=2.0, params=None, state=None, t0=0.0):
+    """Mean trunk height of each gait (one env per phase step) at physics step h, from the drop,
+    or (state, t0) continuing from the state the gaits had at t0 seconds."""
+    sim = _gaits(h, phases, params)
+    if state is not None:
+        sim.restore(state)
     t = time.perf_counter()
-    out = sim.run(seconds=seconds, record=("base",), record_every=EVERY)
+    out = sim.run(seconds=seconds - t0, record=("base",), record_every=EVERY)
     wall = time.perf_counter() - t
-    z = out["base_pos"][int(round(start / (EVERY * DT))):, :, 2]
+    z = out["base_pos"][int(round((start - t0) / (EVERY * DT))):, :, 2]
     return z.mean(0), wall, len(sim.diverged)
 
 
@@ -64,12 +84,14 @@ def mujoco_gait_heights(h, phases, seconds, start=2.0, params=None):
 ENGINES = {"taichi-so": gait_heights, "mujoco": mujoco_gait_heights}
 
 
-def study(phases, seconds, steps, references, start, params=None, engine="taichi-so"):
+def study(phases, seconds, steps, references, start, params=None, engine="taichi-so", settled=0.0):
     """({step: row}, the references' spread per gait, the reproducible-gait mask, the table of
-    errors per step against REFERENCE)."""
+    errors per step against REFERENCE). settled > 0: every run continues from the REFERENCE
+    run's state at that time (settled_state) instead of starting at the drop."""
     rows = {}
+    more = dict(state=settled_state(phases, settled, params), t0=settled) if settled > 0 else {}
     for h in sorted(set(references) | set(steps)):
-        z, wall, diverged = ENGINES[engine](h, phases, seconds, start, params)
+        z, wall, diverged = ENGINES[engine](h, phases, seconds, start, params, **more)
         rows[h] = dict(step=h, heights=z.tolist(), wall_seconds=wall, diverged=diverged)
         print(f"  {h * 1e3:7.3f} ms  {wall:6.1f} s  " + " ".join(f"{x:.3f}" for x in z), flush=True)
     ref = np.array(rows[REFERENCE]["heights"])
@@ -95,6 +117,9 @@ def main(argv=None):
     ap.add_argument("--steps", type=float, nargs="+", default=None, help="physics steps to compare [s] (default: 0.25 ms .. 10 ms)")
     ap.add_argument("--engine", choices=sorted(ENGINES), default="taichi-so",
                     help="whose physics: ours, or MuJoCo's on the MJCF export (needs the test extra)")
+    ap.add_argument("--settled", type=float, default=0.0,
+                    help="continue every step from the 0.05 ms run's state at this time [s] instead of from the drop "
+                         "(a multiple of 0.1 s, at most the averaging start) [0: from the drop]")
     ap.add_argument("--params", type=json.loads, default={}, help='more run parameters as JSON, e.g. \'{"momentum_projection": 0}\'')
     a = ap.parse_args(argv)
     if a.quick:
@@ -114,16 +139,22 @@ def main(argv=None):
     for k in ("dt", "substeps", "amplitude", "frequency", "phase"):
         if k in a.params:
             ap.error(f"--params: '{k}' is set by the study (the step by --steps, the gait by its definition)")
+    k = a.settled / (EVERY * DT)
+    if a.settled and not (0 < a.settled <= start and abs(k - round(k)) < 1e-9):
+        ap.error(f"--settled must be a multiple of {EVERY * DT:g} s in (0, {start:g}] (the averaging start), got {a.settled:g}")
+    if a.settled and a.engine != "taichi-so":
+        ap.error("--settled is for --engine taichi-so only")
     if a.engine == "mujoco":
         try:
             import mujoco  # noqa: F401
         except ImportError:
             ap.error("--engine mujoco needs MuJoCo: pip install -e '.[test]'")
     print(f"HEXAPOD ({a.engine}), {len(phases)} gaits (phase steps {phases[0]:g}..{phases[-1]:g} rad), mean trunk height "
-          f"[m] from {start:g} s to {seconds:g} s, per physics step:")
+          f"[m] from {start:g} s to {seconds:g} s, per physics step"
+          + (f", continuing from the {REFERENCE * 1e3:g} ms run's state at {a.settled:g} s:" if a.settled else ", from the drop:"))
     from taichi_so.errors import ParamError
     try:
-        rows, spread, keep, table = study(phases, seconds, steps, references, start, a.params, a.engine)
+        rows, spread, keep, table = study(phases, seconds, steps, references, start, a.params, a.engine, a.settled)
     except ParamError as err:
         ap.error(str(err))
     print(f"\nreproducible gaits (references within {REPRODUCIBLE * 1e3:g} mm): {int(keep.sum())} of {len(phases)}: "
@@ -141,7 +172,7 @@ def main(argv=None):
     tmp = a.out.with_suffix(".tmp")
     tmp.write_text(json.dumps(dict(date=datetime.date.today().isoformat(), engine=a.engine, phases=phases.tolist(), seconds=seconds,
                                    references=list(references), reference=REFERENCE, reproducible=REPRODUCIBLE,
-                                   tolerance=TOLERANCE, params=a.params, spread=spread.tolist(), reproducible_gaits=keep.tolist(),
+                                   tolerance=TOLERANCE, params=a.params, settled=a.settled, spread=spread.tolist(), reproducible_gaits=keep.tolist(),
                                    rows=list(rows.values()), table=table), indent=1))
     tmp.replace(a.out)
     print(f"\nwrote {a.out}")

@@ -40,6 +40,18 @@ def test_hexapod_step_study_quick_writes_its_table(tmp_path):
         assert r["median"] == (float(np.median(e)) if e.size else None)
     assert len(result["reproducible_gaits"]) == 4
     assert "reproducible gaits" in proc.stdout and "| 2 ms |" in proc.stdout
+    # --settled: every step continues from the 0.05 ms run's state at 0.5 s; the reference
+    # continued that way is the run from the drop bit for bit, the other steps are not
+    out2 = tmp_path / "s.json"
+    proc = subprocess.run([sys.executable, "benchmarks/hexapod_step_study.py", "--quick", "--settled", "0.5", "--out", str(out2)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    settled = json.loads(out2.read_text())
+    assert settled["settled"] == 0.5 and result["settled"] == 0.0
+    continued = {r["step"]: r["heights"] for r in settled["rows"]}
+    assert continued[5e-5] == heights[5e-5].tolist()
+    assert continued[1e-3] != heights[1e-3].tolist()
+    assert "state at 0.5 s" in proc.stdout
 
 
 def _mujoco_rollout():
