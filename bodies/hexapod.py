@@ -56,7 +56,9 @@ gaits (benchmarks/hexapod_step_study.py), the 54 whose fine references agree wit
 median error of 1.5, 2.8, 3.7 and 7.9 mm at 0.25, 1, 1.25 and 2 ms (44, 41 and 31 of them within
 1 cm at 1, 1.25 and 2 ms). The robot is multistable under these commands, and some gaits' mean
 heights differ by centimetres between fine references (docs/physics.md, "The hexapod's step" and
-"Predicted branches").
+"Predicted branches"). Most of that error is made in the drop: continued from the 0.05 ms run's
+state 2 s after it (hexapod_step_study.py --settled 2), 91 of 128 gaits are reproducible and the
+median error is 1.4 mm at 1 ms and 2.2 mm at 2 ms (75 and 73 of 91 within 1 cm).
 
 Departures from LPZRobots, in short: passive tarsus and whisker joints are linear
 spring-dampers (the tarsus replaces a velocity servo held at 0 by the slope of its torque cap,
