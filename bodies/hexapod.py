@@ -47,9 +47,11 @@ upside down and turned it with an orientation operator, which is not built here.
 Step size: physics steps of 1 ms (RUN_DEFAULTS substeps=10 at dt=0.01), the largest at which the
 behaviour agrees with a 0.05 ms reference (tests/test_convergence.py): the standing height after
 the drop within 2 mm with all six feet loaded, and the mean trunk height of three gentle periodic
-gaits within 1 cm (1.1, 1.6 and 9.7 mm off; the drop 0.28 mm). At 2 ms the drop still stands
-(0.35 mm) but the gaits are 12.2, 3.3 and 11.0 mm off; 1.25 ms fails on the third gait (11.0 mm),
-which is chaotic (its fine references differ by 2 cm). With the ground contact explicit the 4 g
+gaits within 1 cm (1.1, 1.6 and 9.7 mm off; the drop 0.28 mm), both from the drop and continued
+from the 0.05 ms run's state 2 s after it (0.6, 0.1 and 0.6 mm off). At 2 ms the drop still stands
+(0.35 mm) and the settled gaits agree (0.7, 0.3, 0.2 mm), but from the drop the gaits are 12.2,
+3.3 and 11.0 mm off; 1.25 ms fails on the third gait (11.0 mm), which from the drop is chaotic
+(its fine references differ by 2 cm; settled, by 0.1 mm). With the ground contact explicit the 4 g
 feet needed 0.1 ms (friction gain 1/slip = 100 N s/m: h < 2 m / c = 80 us; at 1 ms the robot
 ended crouching); the contact is now implicit (docs/physics.md). Over an ensemble of 128 such
 gaits (benchmarks/hexapod_step_study.py), the 54 whose fine references agree within 3 mm have a

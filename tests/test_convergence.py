@@ -7,7 +7,10 @@ tolerances are physical scales of each behaviour, stated here:
   HEXAPOD     trunk height 6 s after the drop 2 mm, six loaded feet, nothing else touching; the
               mean trunk height of three gentle periodic gaits (sine, amplitude 0.3, 0.5 Hz,
               phase steps 0.5, 1, 2 rad) 1 cm each (their paths are chaotic: the path length
-              spreads by +-15 % between 0.05 and 1 ms, so it is not compared)
+              spreads by +-15 % between 0.05 and 1 ms, so it is not compared); and the same gaits
+              continued from the 0.05 ms run's state 2 s after the drop, 1 cm each: the drop is
+              where the gaits part (from it, the third gait's mean height differs by 2 cm between
+              0.025 and 0.05 ms; settled, by 0.1 mm), so this checks the gait without the landing
   HUMANOID    hanging height (u = 0) 1 mm; the Braitenberg man (C = -1.2 I, s4avg 15) keeps its
               running mode (autocorrelation > 0.8), period 5 %, amplitude 15 %
 """
@@ -52,6 +55,19 @@ def twowheeled_metrics(h):
                 radius=_circle_radius(pos[:, :2]), sink_driving=0.25 - pos[:, 2].mean())
 
 
+GAIT = dict(amplitude=0.3, frequency=0.5, phase=[0.5, 1.0, 2.0])
+_settled = {}
+
+
+def _settled_gaits():
+    """The gaits' state 2 s after the drop, run at the 0.05 ms reference (computed once)."""
+    if not _settled:
+        sim = ts.Simulation("hexapod", envs=3, controller="sine", params=_with_step("hexapod", REFERENCE, **GAIT))
+        sim.run(seconds=2, record=())
+        _settled["state"] = sim.snapshot()
+    return _settled["state"]
+
+
 def hexapod_metrics(h):
     drop = ts.Simulation("hexapod", controller="fixed", params=_with_step("hexapod", h, c=0.0, gravity=-6.0))
     drop.run(seconds=6, record=())
@@ -59,11 +75,13 @@ def hexapod_metrics(h):
     bottom = centres[0, :, 2] - radii[0]
     m = drop.model
     feet = np.array([m.segment_names[b].startswith("tarsus") for b in np.repeat(np.arange(m.nb), m.contact_count)])
-    gait = ts.Simulation("hexapod", envs=3, controller="sine",
-                         params=_with_step("hexapod", h, amplitude=0.3, frequency=0.5, phase=[0.5, 1.0, 2.0]))
+    gait = ts.Simulation("hexapod", envs=3, controller="sine", params=_with_step("hexapod", h, **GAIT))
     out = gait.run(seconds=10, record=("base",), record_every=10)
+    gait.restore(_settled_gaits())
+    settled = gait.run(seconds=8, record=("base",), record_every=10)
     return dict(stand=drop.snapshot()["base_pos"][0, 2], feet_loaded=int((bottom[feet] < 0).sum()),
-                others_clear=float(bottom[~feet].min()), gait_height=out["base_pos"][20:, :, 2].mean(0))
+                others_clear=float(bottom[~feet].min()), gait_height=out["base_pos"][20:, :, 2].mean(0),
+                settled_gait_height=settled["base_pos"][:, :, 2].mean(0))
 
 
 def humanoid_metrics(h):
@@ -90,6 +108,7 @@ def _compare(body, ref_step):
             assert r["feet_loaded"] == 6 and r["others_clear"] > 0.05
         assert got["stand"] == pytest.approx(ref["stand"], abs=2e-3)
         assert got["gait_height"] == pytest.approx(ref["gait_height"], abs=0.01)
+        assert got["settled_gait_height"] == pytest.approx(ref["settled_gait_height"], abs=0.01)
     else:
         assert got["hang"] == pytest.approx(ref["hang"], abs=1e-3)
         assert got["acf"] > 0.8 and ref["acf"] > 0.8
