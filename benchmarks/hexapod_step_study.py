@@ -56,7 +56,7 @@ def settled_state(phases, settled, params=None):
     """The gaits' state `settled` seconds after the drop, run at the REFERENCE step: the shared
     start of the settled protocol (--settled)."""
     sim = _gaits(REFERENCE, phases, params)
-    sim.run(seconds=settled, record=("base",), record_every=EVERY)
+    sim.run(seconds=settled, record=())
     return sim.snapshot()
 
 
@@ -139,8 +139,8 @@ def main(argv=None):
     for k in ("dt", "substeps", "amplitude", "frequency", "phase"):
         if k in a.params:
             ap.error(f"--params: '{k}' is set by the study (the step by --steps, the gait by its definition)")
-    k = a.settled / (EVERY * DT)
-    if a.settled and not (0 < a.settled <= start and abs(k - round(k)) < 1e-9):
+    settled_rows = a.settled / (EVERY * DT)
+    if a.settled and not (0 < a.settled <= start and abs(settled_rows - round(settled_rows)) < 1e-9):
         ap.error(f"--settled must be a multiple of {EVERY * DT:g} s in (0, {start:g}] (the averaging start), got {a.settled:g}")
     if a.settled and a.engine != "taichi-so":
         ap.error("--settled is for --engine taichi-so only")

@@ -23,12 +23,16 @@ def test_step_rate_quick_writes_positive_rate(tmp_path):
     assert "env-steps/s" in proc.stdout
 
 
-def test_hexapod_step_study_quick_writes_its_table(tmp_path):
-    out = tmp_path / "h.json"
-    proc = subprocess.run([sys.executable, "benchmarks/hexapod_step_study.py", "--quick", "--out", str(out)],
+def _quick_step_study(out, *more):
+    """(JSON, stdout) of hexapod_step_study.py --quick with more arguments."""
+    proc = subprocess.run([sys.executable, "benchmarks/hexapod_step_study.py", "--quick", "--out", str(out), *more],
                           cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    result = json.loads(out.read_text())
+    return json.loads(out.read_text()), proc.stdout
+
+
+def test_hexapod_step_study_quick_writes_its_table(tmp_path):
+    result, stdout = _quick_step_study(tmp_path / "h.json")
     assert [r["step"] for r in result["rows"]] == [5e-5, 1e-4, 1e-3, 2e-3]
     for r in result["rows"]:
         assert r["diverged"] == 0 and all(0.05 < z < 1.0 for z in r["heights"])   # a standing trunk
@@ -39,19 +43,15 @@ def test_hexapod_step_study_quick_writes_its_table(tmp_path):
         e = np.abs(heights[r["step"]] - heights[5e-5])[keep]
         assert r["median"] == (float(np.median(e)) if e.size else None)
     assert len(result["reproducible_gaits"]) == 4
-    assert "reproducible gaits" in proc.stdout and "| 2 ms |" in proc.stdout
+    assert "reproducible gaits" in stdout and "| 2 ms |" in stdout
     # --settled: every step continues from the 0.05 ms run's state at 0.5 s; the reference
     # continued that way is the run from the drop bit for bit, the other steps are not
-    out2 = tmp_path / "s.json"
-    proc = subprocess.run([sys.executable, "benchmarks/hexapod_step_study.py", "--quick", "--settled", "0.5", "--out", str(out2)],
-                          cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    settled = json.loads(out2.read_text())
+    settled, stdout = _quick_step_study(tmp_path / "s.json", "--settled", "0.5")
     assert settled["settled"] == 0.5 and result["settled"] == 0.0
     continued = {r["step"]: r["heights"] for r in settled["rows"]}
     assert continued[5e-5] == heights[5e-5].tolist()
     assert continued[1e-3] != heights[1e-3].tolist()
-    assert "state at 0.5 s" in proc.stdout
+    assert "state at 0.5 s" in stdout
 
 
 def _mujoco_rollout():

@@ -14,6 +14,8 @@ tolerances are physical scales of each behaviour, stated here:
   HUMANOID    hanging height (u = 0) 1 mm; the Braitenberg man (C = -1.2 I, s4avg 15) keeps its
               running mode (autocorrelation > 0.8), period 5 %, amplitude 15 %
 """
+import functools
+
 import numpy as np
 import pytest
 
@@ -56,16 +58,14 @@ def twowheeled_metrics(h):
 
 
 GAIT = dict(amplitude=0.3, frequency=0.5, phase=[0.5, 1.0, 2.0])
-_settled = {}
 
 
+@functools.cache
 def _settled_gaits():
     """The gaits' state 2 s after the drop, run at the 0.05 ms reference (computed once)."""
-    if not _settled:
-        sim = ts.Simulation("hexapod", envs=3, controller="sine", params=_with_step("hexapod", REFERENCE, **GAIT))
-        sim.run(seconds=2, record=())
-        _settled["state"] = sim.snapshot()
-    return _settled["state"]
+    sim = ts.Simulation("hexapod", envs=3, controller="sine", params=_with_step("hexapod", REFERENCE, **GAIT))
+    sim.run(seconds=2, record=())
+    return sim.snapshot()
 
 
 def hexapod_metrics(h):
