@@ -16,7 +16,6 @@ Every bad argument is reported in one line naming it.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -86,81 +85,172 @@ class FrameProgress:
 
 
 RECORD = ("base", "joints", "sensors", "motors", "controller")
+LOG_LIMIT_BYTES = 256 * 2 ** 20     # a run's log above this is thinned unless --record-every is given
 
 
-def _save_checkpoint(out_dir, sim, series, meta):
-    from .logs import write_log
-    sim.save(os.path.join(out_dir, "checkpoint.npz"))
-    write_log(os.path.join(out_dir, "run.partial.npz"), sim, series, extra=meta)
+def _mb(n):
+    return f"{n / 2 ** 20:,.1f} MiB" if n < 2 ** 30 else f"{n / 2 ** 30:,.2f} GiB"
 
 
-def _concat(parts):
-    keys = parts[0].keys() if parts else []
-    return {k: np.concatenate([p[k] for p in parts]) for k in keys}
+def _record_groups(text):
+    if text is None:
+        return RECORD
+    from .simulation import GROUPS
+    groups = tuple(g.strip() for g in text.split(",") if g.strip())
+    bad = [g for g in groups if g not in GROUPS]
+    if bad or not groups:
+        raise SystemExit(f"taichi-so: --record {text}: unknown group '{bad[0] if bad else ''}'; allowed: "
+                         f"{', '.join(GROUPS)} (comma-separated)")
+    return groups
+
+
+def _record_every(args, sim, steps, record):
+    """--record-every, or (not given) 1 unless the log would exceed LOG_LIMIT_BYTES: then the
+    smallest k that keeps it under. The estimate is printed up front either way."""
+    empty = sim.run(steps=0, record=record)
+    per_record = 8 * sum(int(np.prod(a.shape[1:])) for a in empty.values()) + 8
+    size = lambda k: (steps // k) * per_record                   # noqa: E731
+    k = args.record_every
+    if k is None:
+        k = max(1, -(-size(1) // LOG_LIMIT_BYTES))
+        while size(k) > LOG_LIMIT_BYTES:
+            k += 1
+        if k > 1:
+            print(f"taichi-so: a log of every control step would be {_mb(size(1))}; recording every {k}th step "
+                  f"({_mb(size(k))}, under the {_mb(LOG_LIMIT_BYTES)} limit); --record-every 1 keeps every step, "
+                  f"--record {','.join(record[:2])} fewer channels", file=sys.stderr)
+            return k
+    if size(k) > LOG_LIMIT_BYTES:
+        print(f"taichi-so: the log will be {_mb(size(k))}; thin it with --record-every K or --record GROUPS "
+              f"(of {', '.join(RECORD)})", file=sys.stderr)
+    return k
+
+
+def _check_from(args, sim):
+    """BODY, --controller and --envs, where given with --from, must be the saved state's."""
+    for given, saved, what in ((args.body, sim.model.name, "body"), (args.controller, sim.controller.name, "controller"),
+                               (args.envs, sim.envs, "envs")):
+        if given is not None and str(given) != str(saved):
+            raise SystemExit(f"taichi-so: --from {args.from_}: the saved state's {what} is '{saved}', not "
+                             f"'{given}'; leave {what} out or pass a state of {what} '{given}'")
 
 
 def cmd_run(args):
     from . import Simulation, init
-    from .logs import read_log, write_log
-    from .plots import plot_run
+    from .files import Lock, command_line
+    from .store import RunFolder
 
     init(threads=args.threads)
-    parts, done = [], 0
     if args.resume:
-        out_dir = args.resume
-        ck = os.path.join(out_dir, "checkpoint.npz")
-        if not os.path.exists(ck):
-            raise SystemExit(f"taichi-so: --resume {out_dir}: no checkpoint.npz there")
-        sim = Simulation.load(ck)
-        series, _, cfg = read_log(os.path.join(out_dir, "run.partial.npz"))
-        steps, record_every, done = int(cfg["target_steps"]), int(cfg["record_every"]), int(cfg["done_steps"])
-        checkpoint_steps, command = int(cfg["checkpoint_steps"]), cfg.get("command")
-        parts = [series] if series else []
-        body = cfg["body"]
+        return _resume(args.resume)
+    if not args.body and not args.from_:
+        raise SystemExit("taichi-so: run needs BODY (or --resume DIR / --from SNAPSHOT)")
+    record = _record_groups(args.record)
+    if args.from_:
+        sim = Simulation.load(args.from_)
+        _check_from(args, sim)
+        if args.set:
+            sim.set_params(parse_sets(args.set, sim.envs))
     else:
-        if not args.body and not args.from_:
-            raise SystemExit("taichi-so: run needs BODY (or --resume DIR / --from SNAPSHOT)")
-        out_dir, record_every, command = args.out, args.record_every, sys.argv
-        if args.from_:
-            sim = Simulation.load(args.from_)
-            if args.set:
-                sim.set_params(parse_sets(args.set, sim.envs))
-            body = sim.model.name
-        else:
-            sets = {**RUN_DEFAULTS, **parse_sets(args.set, args.envs)}
-            controller = args.controller or DEFAULT_CONTROLLER.get(args.body, "fixed")
-            sim = Simulation(args.body, envs=args.envs, seed=args.seed, controller=controller, params=sets)
-            body = args.body
-        steps = args.steps if args.steps is not None else int(round(args.seconds / sim.dt))
+        envs = args.envs or 1
+        sets = {**RUN_DEFAULTS, **parse_sets(args.set, envs)}
+        controller = args.controller or DEFAULT_CONTROLLER.get(args.body, "fixed")
+        sim = Simulation(args.body, envs=envs, seed=args.seed, controller=controller, params=sets)
+    steps = args.steps if args.steps is not None else int(round(args.seconds / sim.dt))
+    folder = RunFolder(args.out)
+    with Lock(args.out):
+        if folder.state() == "unfinished":
+            try:
+                old = folder.read_manifest()
+            except TaichiSOError:
+                old = None
+            if old is None or old["checkpoints"]:
+                at = f"at t = {old['done_steps'] * sim.dt:g} of {old['target_steps'] * sim.dt:g} s" if old else \
+                    "with a damaged manifest"
+                raise SystemExit(f"taichi-so: out: {args.out} holds an unfinished run ({at}); continue it with "
+                                 f"taichi-so run --resume {args.out}, or delete it or pass another --out")
+        record_every = _record_every(args, sim, steps, record)
         every = args.checkpoint_every if args.checkpoint_every is not None else max(10.0, steps * sim.dt / 10)
         checkpoint_steps = max(record_every, int(round(every / sim.dt)) // record_every * record_every)
-    os.makedirs(out_dir, exist_ok=True)
-    print(f"taichi-so: {body}, controller {sim.controller.name}, {sim.envs} env(s), {steps - done} control "
-          f"steps to go ({(steps - done) * sim.dt:g} s simulated) -> {out_dir}", file=sys.stderr)
-    meta = dict(target_steps=steps, record_every=record_every, checkpoint_steps=checkpoint_steps, command=command)
+        meta = dict(target_steps=steps, record_every=record_every, checkpoint_steps=checkpoint_steps,
+                    record=list(record), command=command_line(), history=[])
+        m = folder.start(sim.config(), meta)
+        return _advance(folder, m, sim)
+
+
+def _resume(out_dir):
+    from . import Simulation
+    from .errors import SnapshotError
+    from .files import Lock
+    from .store import RunFolder
+
+    folder = RunFolder(out_dir)
+    if not os.path.isdir(out_dir):
+        raise SystemExit(f"taichi-so: --resume {out_dir}: no such folder")
+    with Lock(out_dir) as lock:
+        state = folder.state()
+        if state == "empty" and lock.previous and lock.previous.get("command"):
+            raise SystemExit(f"taichi-so: --resume {out_dir}: the run was killed before its first checkpoint, so "
+                             f"there is nothing to resume; start it again with: {lock.previous['command']}")
+        if state == "empty":
+            raise SystemExit(f"taichi-so: --resume {out_dir}: no run there (no manifest.json)")
+        if state == "old":
+            raise SystemExit(f"taichi-so: --resume {out_dir}: a run checkpointed by an older taichi-so "
+                             f"(checkpoint.npz without manifest.json) cannot be resumed consistently; continue from "
+                             f"its state with taichi-so run --from {os.path.join(out_dir, 'checkpoint.npz')} --out DIR")
+        if state == "complete":
+            folder.clean()
+            print(f"taichi-so: --resume {out_dir}: the run there is complete (run.npz); nothing to resume",
+                  file=sys.stderr)
+            return 0
+        m = folder.read_manifest()
+        try:
+            cut, note = folder.consistent(m)
+        except SnapshotError as err:
+            if str(err) != "no checkpoint":
+                raise
+            raise SystemExit(f"taichi-so: --resume {out_dir}: the run was killed before its first checkpoint, so "
+                             f"there is nothing to resume; start it again with: {m['command']}") from None
+        if note:
+            print(f"taichi-so: --resume {out_dir}: {note}", file=sys.stderr)
+        folder.adopt(cut, m)
+        sim = Simulation.load(os.path.join(out_dir, cut["checkpoints"][-1]["file"]))
+        return _advance(folder, cut, sim)
+
+
+def _advance(folder, m, sim):
+    """Run from m's done_steps to its target, committing a chunk and a checkpoint every
+    checkpoint_steps; then join the log and write the outputs (taichi_so/store.py)."""
+    from . import runtime
+    from .plots import plot_run
+
+    steps, done, every = m["target_steps"], m["done_steps"], m["checkpoint_steps"]
+    record = tuple(m["record"])
+    print(f"taichi-so: {sim.model.name}, controller {sim.controller.name}, {sim.envs} env(s), {steps - done} control "
+          f"steps to go ({(steps - done) * sim.dt:g} s simulated) -> {folder.dir}", file=sys.stderr)
+    m = dict(m, history=m.get("history", []) + [dict(start_step=done, runtime=runtime.info(), wall_seconds=0.0)])
     progress = Progress(sim)
     t0 = time.perf_counter()
     try:
-        while done < steps:
-            n = min(checkpoint_steps, steps - done)
-            parts.append(sim.run(steps=n, record=RECORD, record_every=record_every,
-                                 progress=lambda d, t, base=done: progress(base + d, steps)))
+        while done < steps or not m["checkpoints"]:
+            n = min(every, steps - done)
+            series = sim.run(steps=n, record=record, record_every=m["record_every"],
+                             progress=lambda d, t, base=done: progress(base + d, steps))
             done += n
-            if done < steps:
-                _save_checkpoint(out_dir, sim, _concat(parts), {**meta, "done_steps": done})
+            m["history"][-1]["wall_seconds"] = time.perf_counter() - t0
+            m = folder.commit(m, sim, series, done)
     except KeyboardInterrupt:
-        print(f"\ntaichi-so: interrupted; resume with: taichi-so run --resume {out_dir}", file=sys.stderr)
+        print(f"\ntaichi-so: interrupted; resume with: taichi-so run --resume {folder.dir}", file=sys.stderr)
         return 130
-    wall = time.perf_counter() - t0
-    series = _concat(parts)
-    log = os.path.join(out_dir, "run.npz")
-    write_log(log, sim, series, extra={**meta, "done_steps": done, "wall_seconds": wall})
-    sim.save(os.path.join(out_dir, "final_state.npz"))
-    for name in ("checkpoint.npz", "run.partial.npz"):
-        if os.path.exists(os.path.join(out_dir, name)):
-            os.remove(os.path.join(out_dir, name))
-    png = plot_run(series, sim, os.path.join(out_dir, "trajectory.png"))
-    print(f"taichi-so: wrote {log}, {png} and final_state.npz ({wall:.1f} s wall)", file=sys.stderr)
+    names = folder.series_names(m)
+    png = os.path.join(folder.dir, "trajectory.png")
+    draw = (lambda: plot_run({k: folder.read_series(m, k) for k in ("time", "base_pos", "x", "y") if k in names},
+                             sim, png)) if "base_pos" in names else (lambda: None)
+    log, png = folder.finish(m, sim, draw)
+    wall = sum(h["wall_seconds"] for h in m["history"])
+    print(f"taichi-so: wrote {log}, {png or 'no plot (base not recorded)'} and final_state.npz "
+          f"({time.perf_counter() - t0:.1f} s wall{f', {wall:.1f} s in all' if len(m['history']) > 1 else ''})",
+          file=sys.stderr)
     if sim.diverged:
         print(f"taichi-so: diverged envs (env: step): {sim.diverged}", file=sys.stderr)
     return 0
@@ -185,7 +275,7 @@ def grid_values(items, seeds):
 
 def cmd_sweep(args):
     from . import init, sweep
-    from .plots import plot_label_map, plot_sweep
+    from .files import Lock
 
     grid, names, cells = grid_values(args.grid, args.seeds)
     envs = cells * args.seeds
@@ -198,6 +288,15 @@ def cmd_sweep(args):
         init(threads=args.threads)
     else:
         sweep.require_ray()
+    with Lock(args.out):
+        return _sweep(args, plan, names, grid, cells, envs, controller)
+
+
+def _sweep(args, plan, names, grid, cells, envs, controller):
+    from . import sweep
+    from .files import write_atomic, write_json
+    from .plots import plot_label_map, plot_sweep
+
     todo = sweep.prepare(plan, args.out)          # another sweep in --out stops here, before any work
     n_batches = len(sweep.batches(plan))
     where = "here" if args.ray is None else f"on Ray ({args.ray or 'a local cluster'})"
@@ -208,13 +307,12 @@ def cmd_sweep(args):
     summary = dict(body=args.body, controller=controller, grid={n: sorted(set(map(float, grid[n]))) for n in names},
                    seeds=args.seeds, seconds=args.seconds, batches=n_batches, envs=rows, diverged=diverged)
     path = os.path.join(args.out, "summary.json")
-    with open(path + ".tmp", "w") as fh:
-        json.dump(summary, fh, indent=1)
-    os.replace(path + ".tmp", path)
+    write_json(path, summary)
     tables = sweep.write_table(rows, names, args.out)
     png = plot_sweep(summary, names, os.path.join(args.out, "summary.png"))
     if n_batches == 1:                 # one batch: its final state is the sweep's
-        os.replace(os.path.join(args.out, "batches", "0000_state.npz"), os.path.join(args.out, "final_state.npz"))
+        with open(os.path.join(args.out, "batches", "0000_state.npz"), "rb") as fh:
+            write_atomic(os.path.join(args.out, "final_state.npz"), fh.read())
     extra = [plot_label_map(rows, names, os.path.join(args.out, "label_map.png"))] if args.plot else []
     print(f"taichi-so: wrote {', '.join([path, png] + tables + extra)} "
           f"({info['ran']} of {n_batches} batches run now, {info['wall']:.1f} s)", file=sys.stderr)
@@ -260,8 +358,13 @@ def cmd_figure(args):
         raise SystemExit(f"taichi-so: {err}") from None
     from . import init
 
+    from . import store
+
     init(threads=args.threads)
-    mod.main((["--smoke"] if args.smoke else []) + (["--out", args.out] if args.out else []) + args.script_args)
+    try:
+        mod.main((["--smoke"] if args.smoke else []) + (["--out", args.out] if args.out else []) + args.script_args)
+    finally:
+        store.set_memo_dir(None)       # a script that failed keeps its pieces on disk for the next try
     return 0
 
 
@@ -342,10 +445,13 @@ def build_parser():
     g = r.add_mutually_exclusive_group()
     g.add_argument("--seconds", type=non_negative_float, default=120.0, help="simulated seconds (default 120)")
     g.add_argument("--steps", type=positive_int, help="control steps instead of --seconds")
-    r.add_argument("--envs", type=positive_int, default=1, help="robots in the batch (default 1)")
+    r.add_argument("--envs", type=positive_int, default=None, help="robots in the batch (default 1)")
     r.add_argument("--seed", type=int, default=0, help="RNG seed (default 0)")
     r.add_argument("--threads", type=positive_int, default=None, help="CPU threads (default: all cores)")
-    r.add_argument("--record-every", type=positive_int, default=1, help="record every k-th control step")
+    r.add_argument("--record-every", type=positive_int, default=None,
+                   help="record every k-th control step (default 1, thinned so that the log stays under "
+                        f"{LOG_LIMIT_BYTES // 2 ** 20} MiB; the estimate is printed up front)")
+    r.add_argument("--record", metavar="GROUPS", help=f"recorded groups, comma-separated (default {','.join(RECORD)})")
     r.add_argument("--checkpoint-every", type=non_negative_float, default=None,
                    help="simulated seconds between checkpoints (default: a tenth of the run, at least 10 s)")
     r.add_argument("--out", default="out", help="output directory (default ./out)")

@@ -216,6 +216,13 @@ class Simulation:
                 raise ParamError(f"run: unknown record group '{g}'; allowed: {', '.join(GROUPS)}")
         if not isinstance(record_every, (int, np.integer)) or record_every < 1:
             raise ParamError(f"run: record_every must be a positive integer, got {record_every}")
+        from . import store
+        if store.memo_dir() is not None and steps:       # a script that resumes (taichi_so/store.py)
+            return store.memo_run(self, lambda n: self._run(n, record, record_every, None), steps, record,
+                                  record_every, progress)
+        return self._run(steps, record, record_every, progress)
+
+    def _run(self, steps, record, record_every, progress):
         k = int(record_every) if record else 0
         self._activate()
         rows, times = [], []
@@ -379,10 +386,15 @@ class Simulation:
             controller = ctl.rebuild(cfg.get("controller", {}), where=path)
         except ParamError as err:
             raise SnapshotError(str(err)) from None
+        if not any(k.startswith("state/") for k in d):
+            what = "a run log (run.npz)" if any(k.startswith("series/") for k in d) else "a file without a state"
+            raise SnapshotError(f"{path}: {what}, not a saved state; pass a final_state.npz or a Simulation.save file")
         params = {k[6:]: v for k, v in d.items() if k.startswith("param/")}
         sim = cls(cfg["body"], envs=int(cfg["envs"]), seed=np.asarray(cfg["seed"]), controller=controller,
                   params=params)
         sim.restore({k[6:]: v for k, v in d.items() if k.startswith("state/")}, source=path)
+        # the parameters the user set are the saved simulation's, not every parameter the file lists
+        sim._user_params = {k: sim.params[k] for k in cfg.get("user_params", params) if k in sim.params}
         return sim
 
     def accelerations(self, h: float = 0.0):

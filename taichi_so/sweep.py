@@ -11,12 +11,15 @@ record alone, so they too do not depend on the split. Taichi is initialised insi
 Files in OUT:
   plan.json                the sweep's definition; running the same sweep into OUT again resumes
                            it (finished batches are kept), a different one is an error
-  batches/NNNN.json        one finished batch: its rows and diverged envs
+  batches/NNNN.json        one finished batch: its rows, diverged envs and its state's sha256
+                           (written after the state: the batch's commit)
   batches/NNNN_state.npz   its final state (Simulation.load reads it)
+  .lock                    the process writing OUT (one writer per folder: taichi_so/files.py)
   results.csv              one row per env: grid parameters, seed index, env seed, metrics
   results.parquet          the same, where pyarrow is installed
   summary.json, summary.png, label_map.png (2-D grids: the majority label per cell)
-Every file is written under a temporary name and renamed.
+Every file is written under a temporary name and renamed (taichi_so/files.py), so a sweep killed
+at any moment and run again gives the same files as one never interrupted.
 """
 from __future__ import annotations
 
@@ -29,7 +32,8 @@ import time
 
 import numpy as np
 
-from .errors import ParamError
+from . import files
+from .errors import ParamError, SnapshotError
 
 FAIL_ONCE_ENV = "TAICHI_SO_SWEEP_FAIL_ONCE"   # fault injection for the retry test: a marker path
 COLUMNS = ("env", "batch", "seed_index", "env_seed")
@@ -122,10 +126,15 @@ def _maybe_fail(k):
 # -- driving a sweep -----------------------------------------------------------------------
 
 def _write(path, data: bytes):
-    tmp = path + ".tmp"
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-    os.replace(tmp, path)
+    return files.write_atomic(path, data)
+
+
+def _read_json(path, what):
+    try:
+        with open(path) as fh:
+            return json.load(fh)
+    except (OSError, ValueError) as err:
+        raise SnapshotError(f"{path}: damaged {what} ({str(err)[:80]})") from None
 
 
 def prepare(plan, out_dir):
@@ -133,15 +142,36 @@ def prepare(plan, out_dir):
     os.makedirs(os.path.join(out_dir, "batches"), exist_ok=True)
     path = os.path.join(out_dir, "plan.json")
     key = plan_key(plan)
+    for tmp in files.stale_temporaries(out_dir):
+        files.remove(tmp)
     if os.path.exists(path):
-        with open(path) as fh:
-            old = json.load(fh)
+        old = _read_json(path, "sweep plan")
+        if not isinstance(old, dict) or plan_key({k: v for k, v in old.items() if k != "key"}) != old.get("key"):
+            raise SnapshotError(f"{path}: edited by hand or damaged (its content does not match its key "
+                                f"{old.get('key') if isinstance(old, dict) else '?'}); restore it or pass a new --out")
         if old.get("key") != key:
             raise ParamError(f"out: {out_dir} holds another sweep (plan.json differs); pass a new --out "
                              f"or the same body, grid, seeds, settings and --batch to resume it")
     else:
         _write(path, json.dumps(dict(plan, key=key), indent=1).encode())
-    return [k for k in range(len(batches(plan))) if not os.path.exists(_batch_path(out_dir, k))]
+    done = [k for k in range(len(batches(plan))) if os.path.exists(_batch_path(out_dir, k))]
+    for k in done:                  # damaged results stop here, before any work
+        _committed(out_dir, k)
+    return [k for k in range(len(batches(plan))) if k not in done]
+
+
+def _committed(out_dir, k):
+    """Batch k's result file, checked: its rows and a state that matches its checksum; a one-line
+    error naming the damaged file otherwise."""
+    path = _batch_path(out_dir, k)
+    b = _read_json(path, "batch result")
+    state = os.path.join(out_dir, "batches", f"{k:04d}_state.npz")
+    if not isinstance(b, dict) or b.get("k") != k or "rows" not in b:
+        raise SnapshotError(f"{path}: damaged batch result; delete it to run batch {k} again")
+    if "state_sha256" in b and (not os.path.exists(state) or files.sha256_of(state) != b["state_sha256"]):
+        raise SnapshotError(f"{state}: missing or damaged (not the state batch {k} wrote); delete {path} to "
+                            f"run batch {k} again")
+    return b
 
 
 def _batch_path(out_dir, k):
@@ -149,14 +179,20 @@ def _batch_path(out_dir, k):
 
 
 def save_batch(out_dir, res):
-    _write(os.path.join(out_dir, "batches", f"{res['k']:04d}_state.npz"), res["state"])
+    """The batch's state, then its rows: the rows file is the batch's commit."""
+    sha = _write(os.path.join(out_dir, "batches", f"{res['k']:04d}_state.npz"), res["state"])
     _write(_batch_path(out_dir, res["k"]), json.dumps(dict(k=res["k"], rows=res["rows"], wall=res["wall"],
-                                                           diverged=res["diverged"])).encode())
+                                                           diverged=res["diverged"], state_sha256=sha)).encode())
 
 
 def run(plan, out_dir, ray_address=None, progress=None):
     """Run the batches of `plan` not yet in out_dir (locally, or on Ray when ray_address is not
     None: '' starts a local cluster, 'auto' or host:port joins one); -> (rows, diverged, info)."""
+    with files.Lock(out_dir):
+        return _run(plan, out_dir, ray_address, progress)
+
+
+def _run(plan, out_dir, ray_address, progress):
     todo = prepare(plan, out_dir)
     n = len(batches(plan))
     t0 = time.perf_counter()
@@ -203,8 +239,7 @@ def gather(plan, out_dir):
     """All batches' rows in env order, and the diverged envs."""
     rows, diverged = [], {}
     for k in range(len(batches(plan))):
-        with open(_batch_path(out_dir, k)) as fh:
-            b = json.load(fh)
+        b = _committed(out_dir, k)
         rows += b["rows"]
         diverged.update({int(e): s for e, s in b["diverged"].items()})
     return rows, diverged
@@ -228,6 +263,7 @@ def write_table(rows, names, out_dir):
         return written
     table = pa.table({c: [r.get(c) for r in rows] for c in cols})
     pq_path = os.path.join(out_dir, "results.parquet")
-    pq.write_table(table, pq_path + ".tmp")
-    os.replace(pq_path + ".tmp", pq_path)
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink)
+    _write(pq_path, sink.getvalue().to_pybytes())
     return written + [pq_path]

@@ -38,14 +38,14 @@ def test_interrupted_run_resumes_bitwise(tmp_path, monkeypatch):
 
     monkeypatch.setattr(Simulation, "run", flaky)
     assert cli.main(args + ["--out", str(tmp_path / "cut")]) == 130
-    assert (tmp_path / "cut" / "checkpoint.npz").exists()
+    assert (tmp_path / "cut" / "manifest.json").exists()
     monkeypatch.setattr(Simulation, "run", real_run)
     assert cli.main(["run", "--resume", str(tmp_path / "cut")]) == 0
     a, b = _series(tmp_path / "full" / "run.npz"), _series(tmp_path / "cut" / "run.npz")
     assert a.keys() == b.keys()
     for k in a:
         assert np.array_equal(a[k], b[k]), k
-    assert not (tmp_path / "cut" / "checkpoint.npz").exists()
+    assert sorted(p.name for p in (tmp_path / "cut").iterdir()) == ["final_state.npz", "run.npz", "trajectory.png"]
 
 
 def test_restart_from_snapshot_twice_is_identical(tmp_path):
