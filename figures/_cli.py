@@ -22,11 +22,36 @@ import numpy as np
 OUT = os.path.join("figures", "out")
 
 
-def parser(doc, out=OUT, smoke="a few seconds and small batches, for the tests"):
-    """The script's parser, described by the first paragraph of its docstring, with --smoke and --out."""
-    ap = argparse.ArgumentParser(description=(doc or "").strip().split("\n\n")[0])
+RESUME_DIR = ".resume"
+
+
+class _Parser(argparse.ArgumentParser):
+    """parse_args also turns on the resumable runs (taichi_so/store.py's memo) in OUT/.resume,
+    unless --no-resume: a script killed at any moment and started again with the same arguments
+    finds the pieces of its runs that were done and gives the same numbers, bit for bit."""
+
+    resumes = True
+
+    def parse_args(self, *a, **k):
+        from taichi_so import store
+
+        args = super().parse_args(*a, **k)
+        if self.resumes and getattr(args, "out", None) and not getattr(args, "no_resume", False):
+            store.set_memo_dir(os.path.join(args.out, RESUME_DIR))
+        return args
+
+
+def parser(doc, out=OUT, smoke="a few seconds and small batches, for the tests", resumes=True):
+    """The script's parser, described by the first paragraph of its docstring, with --smoke, --out
+    and (where the script resumes: its runs go through _Parser's memo) --no-resume."""
+    ap = _Parser(description=(doc or "").strip().split("\n\n")[0])
+    ap.resumes = resumes
     ap.add_argument("--smoke", action="store_true", help=smoke)
     ap.add_argument("--out", default=out, help=f"output folder (default {out or 'the input folder'})")
+    if resumes:
+        ap.add_argument("--no-resume", action="store_true",
+                        help=f"do not keep the runs' pieces in OUT/{RESUME_DIR} (by default a killed script, started "
+                             f"again, continues where it was)")
     return ap
 
 
@@ -77,12 +102,17 @@ def write_json(path, result):
 def finish(out_dir, stem, result, fig=None, print_json=False):
     """The tail of a figure script: out_dir/stem.json (atomic), out_dir/stem.png from fig, then
     one printed line per claim in result['claims'] (or the whole JSON). Returns result."""
+    from taichi_so import store
     from taichi_so.plots import save_figure
 
     os.makedirs(out_dir, exist_ok=True)
     write_json(os.path.join(out_dir, stem + ".json"), result)
     if fig is not None:
         save_figure(fig, os.path.join(out_dir, stem + ".png"))
+    if store.memo_dir() is not None:
+        hits, runs = store.forget()
+        if hits:
+            print(f"# resumed: {hits} of {runs} run pieces were read from {os.path.join(out_dir, RESUME_DIR)}")
     if print_json:
         print(json.dumps(result, indent=1, default=jsonable))
     for k, c in result.get("claims", {}).items():

@@ -86,7 +86,7 @@ def gallery(names, seconds, frames, out):
 
 
 def main(argv=None):
-    ap = _cli.parser(__doc__, out=OUT, smoke="one body, 0.2 s, 2 frames (for the tests)")
+    ap = _cli.parser(__doc__, out=OUT, smoke="one body, 0.2 s, 2 frames (for the tests)", resumes=False)
     ap.add_argument("--bodies", nargs="*", default=[b for b in SHOW if b in ts.body_names()])
     ap.add_argument("--seconds", type=float, default=4.0, help="simulated seconds of each animation (default 4)")
     ap.add_argument("--frames", type=int, default=40)

@@ -98,7 +98,7 @@ def _table(head, rules, rows):
 
 
 def main(argv=None):
-    ap = _cli.parser(__doc__, out=None, smoke="accepted for the figure tests (reads what is there)")
+    ap = _cli.parser(__doc__, out=None, smoke="accepted for the figure tests (reads what is there)", resumes=False)
     ap.add_argument("--dir", default=_cli.OUT, help="where the figure JSON files are")
     ap.add_argument("--protocol", choices=tw.PROTOCOLS, default="paper")
     args = ap.parse_args(argv)

@@ -143,7 +143,8 @@ def run(v, seed_index, out_dir, name, seconds=None, clip=CLIP_S):
 def main(argv=None):
     from taichi_so.video import write_video
 
-    ap = _cli.parser(__doc__, out=os.path.join(_cli.OUT, "videos"), smoke=f"S1 only, {SMOKE['seconds']:g} s per phase, for the tests")
+    ap = _cli.parser(__doc__, out=os.path.join(_cli.OUT, "videos"), smoke=f"S1 only, {SMOKE['seconds']:g} s per phase, for the tests",
+                     resumes=False)
     ap.add_argument("--only", nargs="+", choices=sorted(VIDEOS), help="these videos (default all)")
     ap.add_argument("--figures", default=os.path.join("figures", "out"), help="where the figure JSONs are")
     ap.add_argument("--format", choices=("mp4", "gif"), default="mp4", help="video format (default mp4)")
