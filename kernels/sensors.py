@@ -1,8 +1,10 @@
 """Sensor channels and sensor noise (once per control step, after the forward pass).
 
 Noise follows LPZRobots: white uniform, x += noise*U(-1, 1); or coloured with tau < 1,
-m <- m + sqrt(tau)*noise*U(-1, 1) - tau*m, x += m; only during the first noise_steps
-control steps. U comes from the hash RNG keyed by (env seed, step, channel).
+m <- m + sqrt(tau)*noise*U(-1, 1) - tau*m, x += m; during the first noise_steps control
+steps (the kick). After them the level is noise_after and the colour noise_after_tau (default
+0: none; the coloured state m carries over). U comes from the hash RNG keyed by (env seed,
+step, channel), the same stream in both phases.
 """
 import taichi as ti
 
@@ -53,13 +55,15 @@ def noisy_reading(m: ti.template(), s: ti.template(), w: ti.template(), e, i, st
     """(x, noise state after it): sensor i with the noise of control step `step`."""
     x = sensor_value(m, s, w, e, i)
     nm = s.noise_m[e, i]
-    if step < m.noise_steps[e] and m.noise[e] > 0.0:
+    level, tau = m.noise[e], m.noise_tau[e]
+    if step >= m.noise_steps[e]:
+        level, tau = m.noise_after[e], m.noise_after_tau[e]
+    if level > 0.0:
         u = rng.uniform(s.seed[e], step, i)
-        tau = m.noise_tau[e]
         if tau >= 1.0:
-            x += m.noise[e] * u
+            x += level * u
         else:
-            nm = nm + ti.sqrt(tau) * m.noise[e] * u - tau * nm
+            nm = nm + ti.sqrt(tau) * level * u - tau * nm
             x += nm
     return x, nm
 

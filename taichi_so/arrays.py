@@ -58,8 +58,8 @@ ARRAYS = (
     (MODEL, "reward_axis", "vec3", (), "model"),
     # -- Model: per env, run parameters and what is derived from them
     *[(MODEL, name, "f64", (), "run") for name in (
-        "gravity", "noise", "noise_tau", "contact_layer", "slip_min", "contact_implicit", "momentum_projection",
-        "limit_k", "limit_c")],
+        "gravity", "noise", "noise_tau", "noise_after", "noise_after_tau", "contact_layer", "slip_min",
+        "contact_implicit", "momentum_projection", "limit_k", "limit_c")],
     (MODEL, "total_mass", "f64", (), "derived"),
     (MODEL, "massless", "i32", ("nb",), "derived"),        # 1: mass and rotational inertia 0 (a joint frame)
     (MODEL, "noise_steps", "i32", (), "derived"),

@@ -207,6 +207,8 @@ LEARNING_PARAMS = {
     "beta": Param(1.5, 0.0, 100.0, "β, sensitivity (ULR only)"),
     "s4avg": Param(1.0, 1.0, 1e6, "window of the sensor average (1: no smoothing)"),
     "c_init": Param(1.0, -100.0, 100.0, "initial C = c_init·I (rectangular identity)"),
+    "c_angle": Param(0.0, -np.pi, np.pi, "α of an initial C = c_init·R(α), a scaled rotation (Fig. 5's ρR(α); "
+                                         "2 x 2 C only; 0 = c_init·I)"),
     "h_init": Param(0.0, -100.0, 100.0, "initial bias h (all motors)"),
     "a_init": Param(1.0, -100.0, 100.0, "initial A = a_init·I"),
     "s_init": Param(0.0, -100.0, 100.0, "initial S = s_init·I"),
@@ -227,11 +229,11 @@ LEARNING_PARAMS = {
     "reward_tau": Param(100.0, 1.0, 1e9, "time constant of the running mean reward r̄ [calls]"),
     "zeta_max": Param(0.0, 0.0, 1e6, "homeokinesis: clip ζ elementwise to ±zeta_max (0 = off; LPZRobots Sos 1)"),
 }
-LEARNING_INIT_PARAMS = ("c_init", "h_init", "a_init", "s_init")
+LEARNING_INIT_PARAMS = ("c_init", "c_angle", "h_init", "a_init", "s_init")
 
 # PiMax (LPZRobots, tau = 2): the shared names mean what they mean for the ULR; defaults are
 # LPZRobots' (eps is its epsC / 100, the rate actually applied).
-_SHARED = ("eps", "eps_A", "beta", "s4avg", "c_init", "h_init", "a_init", "s_init", "learning", "learn_model",
+_SHARED = ("eps", "eps_A", "beta", "s4avg", "c_init", "c_angle", "h_init", "a_init", "s_init", "learning", "learn_model",
            "delta_x", "clip_dx", "warmup", "clip_C", "clip_h", "clip_model", "damping", "c_native",
            "reward_gain", "reward_tau")
 PIMAX_PARAMS = {name: LEARNING_PARAMS[name] for name in _SHARED}
@@ -287,6 +289,7 @@ DEP_PARAMS = {
     "clip_model": Param(0.05, 0.0, 1e6, "elementwise clipping of ΔA (0 = none)"),
     "s4avg": LEARNING_PARAMS["s4avg"],
     "c_init": Param(0.0, -100.0, 100.0, "initial C_upd = C = c_init·I"),
+    "c_angle": Param(0.0, -np.pi, np.pi, "α of an initial C_upd = C = c_init·R(α) (2 x 2 C only; 0 = c_init·I)"),
     "h_init": LEARNING_PARAMS["h_init"],
     "a_init": Param(1.0, -100.0, 100.0, "initial A = a_init·I, or a_init·[I; I] if n >= 2m"),
     "learning": LEARNING_PARAMS["learning"],
@@ -294,7 +297,7 @@ DEP_PARAMS = {
     "reward_gain": LEARNING_PARAMS["reward_gain"],
     "reward_tau": LEARNING_PARAMS["reward_tau"],
 }
-DEP_INIT_PARAMS = ("c_init", "h_init", "a_init")
+DEP_INIT_PARAMS = ("c_init", "c_angle", "h_init", "a_init")
 
 
 def upload_params(k, names, p):
@@ -308,6 +311,22 @@ def rect_identity(rows, cols):
     for i in range(min(rows, cols)):
         I[i, i] = 1.0
     return I
+
+
+def initial_C(p, m, n, where="controller"):
+    """(E, m, n): C = c_init·I, or c_init·R(c_angle) = c_init [[cos α, −sin α], [sin α, cos α]]
+    in the envs whose c_angle is not 0 (2 x 2 C only; the others keep c_init·I bit for bit)."""
+    c = np.asarray(p["c_init"], dtype=np.float64)
+    C = c[:, None, None] * rect_identity(m, n)
+    angle = np.asarray(p.get("c_angle", np.zeros_like(c)), dtype=np.float64)
+    turned = angle != 0.0
+    if turned.any():
+        if (m, n) != (2, 2):
+            raise ParamError(f"{where}: parameter 'c_angle' needs a 2 x 2 C (2 sensors, 2 motors), this C is "
+                             f"{m} x {n}; allowed: 0")
+        co, si = np.cos(angle[turned]), np.sin(angle[turned])
+        C[turned] = c[turned, None, None] * np.stack([np.stack([co, -si], -1), np.stack([si, co], -1)], 1)
+    return C
 
 
 def pair_basis(m, partner=None, sign=None, what="motor"):
@@ -372,7 +391,7 @@ class Learning(Controller):
     def init_state(self, k, p, envs):
         n, m = k.ns, k.nm
         c = lambda name: np.asarray(p[name], dtype=np.float64)[:, None, None]  # noqa: E731
-        put(k.C, c("c_init") * rect_identity(m, n))
+        put(k.C, initial_C(p, m, n, f"controller '{self.name}'"))
         put(k.h, np.repeat(np.asarray(p["h_init"], dtype=np.float64)[:, None], m, axis=1))
         put(k.A, c("a_init") * rect_identity(n, m))
         put(k.S, c("s_init") * rect_identity(n, n))
@@ -477,8 +496,9 @@ class DEP(Controller):
         from .kernels.dep import HISTORY
         n, m = k.ns, k.nm
         c = lambda name: np.asarray(p[name], dtype=np.float64)[:, None, None]  # noqa: E731
-        put(k.C, c("c_init") * rect_identity(m, n))
-        put(k.C_upd, c("c_init") * rect_identity(m, n))
+        C = initial_C(p, m, n, "controller 'dep'")
+        put(k.C, C)
+        put(k.C_upd, C.copy())
         put(k.h, np.repeat(np.asarray(p["h_init"], dtype=np.float64)[:, None], m, axis=1))
         put(k.A, c("a_init") * dep_initial_A(n, m))
         put(k.xbar, np.zeros((envs, n)))

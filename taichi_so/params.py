@@ -36,6 +36,10 @@ RUN_PARAMS = {
     "noise": Param(0.0, 0.0, 10.0, "sensor noise strength (uniform, added to every sensor)"),
     "noise_tau": Param(1.0, 0.0, 1.0, "noise colour: 1 = white; < 1 = LPZRobots coloured noise m += sqrt(tau)*U*noise - tau*m"),
     "noise_seconds": Param(np.inf, 0.0, np.inf, "noise only during the first noise_seconds of simulated time"),
+    "noise_after": Param(0.0, 0.0, 10.0, "sensor noise strength after the first noise_seconds (0: none, a "
+                                         "deterministic run; > 0: a permanent noise after the kick)"),
+    "noise_after_tau": Param(1.0, 0.0, 1.0, "colour of the noise after noise_seconds, as noise_tau (1 = white); "
+                                            "the coloured state m carries over from the kick"),
     "ground_hardness": Param(40.0, 0.1, 1e6, "ground hardness (LPZRobots substance; plastic 40)"),
     "ground_elasticity": Param(0.5, 0.0, 1.0, "ground elasticity (plastic 0.5)"),
     "ground_roughness": Param(0.8, 0.0, 100.0, "ground roughness (friction factor; plastic 0.8)"),

@@ -35,6 +35,7 @@ DEFAULTS = {
     "beta": 1.5,         # β, sensitivity (ULR only)
     "s4avg": 1.0,        # window of the sensor average (≤ 1: no smoothing)
     "c_init": 1.0,       # C = c_init·I
+    "c_angle": 0.0,      # α: C = c_init·R(α) instead (2 x 2 C only)
     "h_init": 0.0,       # h = h_init (all motors)
     "a_init": 1.0,       # A = a_init·I
     "s_init": 0.0,       # S = s_init·I
@@ -58,7 +59,7 @@ DEFAULTS = {
 # eps is the effective rate (LPZRobots' epsC / 100).
 PIMAX_DEFAULTS = {
     "eps": 0.001, "eps_A": 0.05, "beta": 1.0, "s4avg": 1.0,
-    "c_init": 1.0, "h_init": 0.0, "a_init": 1.0, "s_init": 0.05, "sigma_init": 0.01,
+    "c_init": 1.0, "c_angle": 0.0, "h_init": 0.0, "a_init": 1.0, "s_init": 0.05, "sigma_init": 0.01,
     "learning": 1.0, "learn_model": 1.0,
     "learn_S": 0.0,       # 0: S stays s_init·I (LPZRobots useExtendedModel = false)
     "delta_x": 3.0,       # 3: δx = ξ_{k-1} (PiMax); 2: measured sensor change (footnote 2); 0, 1 as the ULR
@@ -86,7 +87,7 @@ DEP_DEFAULTS = {
     "chi_norm": 0.0,      # 1: χ normalised to ~unit length (DEPNormRule)
     "eps_A": 0.0,         # inverse model learning rate (0: fixed model)
     "learn_model": 1.0, "clip_model": 0.05,
-    "s4avg": 1.0, "c_init": 0.0, "h_init": 0.0, "a_init": 1.0,
+    "s4avg": 1.0, "c_init": 0.0, "c_angle": 0.0, "h_init": 0.0, "a_init": 1.0,
     "learning": 1.0, "warmup": 0.0,
     "reward_gain": 0.0, "reward_tau": 100.0,
 }
@@ -95,7 +96,7 @@ DEP_HISTORY = 12          # slots of x̄ and y kept: timedist ≤ DEP_HISTORY �
 RULE_DEFAULTS = {"ulr": DEFAULTS, "homeokinesis": DEFAULTS, "pimax": PIMAX_DEFAULTS, "dep": DEP_DEFAULTS}
 
 # Parameters that only set the initial state: read at k = 0 only.
-INIT_PARAMS = ("c_init", "h_init", "a_init", "s_init", "sigma_init")
+INIT_PARAMS = ("c_init", "c_angle", "h_init", "a_init", "s_init", "sigma_init")
 
 
 def rect_identity(rows, cols):
@@ -104,6 +105,17 @@ def rect_identity(rows, cols):
     for i in range(min(rows, cols)):
         I[i, i] = 1.0
     return I
+
+
+def initial_C(n, m, p):
+    """C = c_init·I, or c_init·R(α) = c_init [[cos α, −sin α], [sin α, cos α]] when c_angle α ≠ 0
+    (2 x 2 C only)."""
+    a = p.get("c_angle", 0.0)
+    if a == 0.0:
+        return p["c_init"] * rect_identity(m, n)
+    if (m, n) != (2, 2):
+        raise ParamError(f"reference: c_angle needs a 2 x 2 C, got {m} x {n}")
+    return p["c_init"] * np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
 
 
 def clip(increment, r):
@@ -133,7 +145,7 @@ def full_params(p=None, rule="ulr"):
 def initial_state(n, m, p):
     """The state table of docs/learning.md, for one env."""
     return {
-        "C": p["c_init"] * rect_identity(m, n),
+        "C": initial_C(n, m, p),
         "h": p["h_init"] * np.ones(m),
         "A": p["a_init"] * rect_identity(n, m),
         "S": p["s_init"] * rect_identity(n, n),
@@ -450,11 +462,11 @@ class ReferenceDEP:
 
 
 def dep_initial_state(n, m, p):
-    """C_upd = c_init·I, C = c_init·I (acting, until the first learning call), h = h_init,
+    """C_upd = C = c_init·I or c_init·R(c_angle) (initial_C; acting, until the first learning call), h = h_init,
     A = a_init·[I; I] stacked if n ≥ 2m (LPZRobots' initModel), else a_init·I."""
     A = rect_identity(n // 2, m) if n >= 2 * m else None
     A = np.vstack([A, A, np.zeros((n - 2 * (n // 2), m))]) if A is not None else rect_identity(n, m)
-    return {"C": p["c_init"] * rect_identity(m, n), "C_upd": p["c_init"] * rect_identity(m, n),
+    return {"C": initial_C(n, m, p), "C_upd": initial_C(n, m, p),
             "h": p["h_init"] * np.ones(m), "A": p["a_init"] * A, "xbar": np.zeros(n),
             "X": np.zeros((DEP_HISTORY, n)), "Y": np.zeros((DEP_HISTORY, m)), "rbar": 0.0, "calls": 0}
 
