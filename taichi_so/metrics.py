@@ -14,6 +14,10 @@ They measure the paper's claims without looking at plots:
   motion             the planar speed and yaw rate of the base, the signals classify reads
   classify           a pattern label per env from these numbers (thresholds in THRESHOLDS)
   rotation_matrices  the rotation matrices of recorded base quaternions (body axes = columns)
+  chirality          the mirror-odd share of a 2 x 2 C, C_J / ||C||_F (mirror_odd: C_J itself;
+                     chirality_late: the share's mean over the last third)
+  growth_rate        the exponential growth rate lambda_J of |C_J(t)| per env and over an ensemble
+                     (fit window in GROWTH)
 """
 from __future__ import annotations
 
@@ -35,6 +39,13 @@ THRESHOLDS = dict(
     aligned=3.0,            # elongation above this: organised along a line
 )
 LABELS = ("rest", "spin", "circle", "straight", "circular pattern", "aligned pattern", "irregular")
+
+# The fit window of growth_rate, fixed before any growth rate was measured (issue 29; reasons in
+# growth_rate's docstring). Nothing here is retuned after a run.
+GROWTH = dict(
+    start=1.0 / 3.0,        # the fit uses the samples with t >= t0 + start * (t_end - t0)
+    min_points=3,           # fewer finite, nonzero samples in the window than this: NaN
+)
 
 
 def so2_index(C):
@@ -207,3 +218,106 @@ def rotation_matrices(quat):
     return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
                      np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
                      np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
+
+
+def _bad(msg):
+    from .errors import ParamError
+
+    return ParamError(msg)
+
+
+def mirror_odd(C):
+    """C_J = (C21 - C12) / 2 of 2 x 2 matrices C (..., 2, 2): the antisymmetric part of C,
+    C - C^T = 2 C_J [[0, -1], [1, 0]]. Under the left-right mirror P (the swap of the two
+    channels) C -> P C P exchanges C11 <-> C22 and C12 <-> C21, so C_J -> -C_J: it is the one
+    component of C that is odd under the mirror and invariant under rotations of the channel
+    plane. C_J > 0 is a counter-clockwise rotation part (C = rho R(alpha) has C_J = rho sin
+    alpha, the sign of rotation_angle)."""
+    C = np.asarray(C, dtype=float)
+    if C.ndim < 2 or C.shape[-2:] != (2, 2):
+        raise _bad(f"chirality: C must have shape (..., 2, 2), got {C.shape}")
+    return 0.5 * (C[..., 1, 0] - C[..., 0, 1])
+
+
+def chirality(C):
+    """C_J / ||C||_F per sample for C (time, env, 2, 2) or any (..., 2, 2): the mirror-odd share
+    of C, with C_J = (C21 - C12) / 2 (mirror_odd; > 0 counter-clockwise) and ||C||_F the
+    Frobenius norm of the whole C. It lies in [-1/sqrt 2, 1/sqrt 2]: 0 for a mirror-symmetric C
+    (c I, or any C with C12 = C21), sin(alpha) / sqrt 2 for C = rho R(alpha), +-1/sqrt 2 for a pure
+    rotation by +-90 degrees. C = 0 gives 0. It changes sign under the mirror and is unchanged by
+    a rescaling of C. The squares are summed in mirror pairs, (C11^2 + C22^2) + (C12^2 + C21^2),
+    so the mirror image of C gives exactly (bitwise) the negated value."""
+    cj = mirror_odd(C)
+    C = np.asarray(C, dtype=float)
+    norm = np.sqrt((C[..., 0, 0] ** 2 + C[..., 1, 1] ** 2) + (C[..., 0, 1] ** 2 + C[..., 1, 0] ** 2))
+    return np.where(norm > 0, cj / np.where(norm > 0, norm, 1.0), 0.0)
+
+
+def chirality_late(C, late=1.0 / 3.0):
+    """chirality(C) averaged over the last `late` of the samples (time axis 0): one value per env
+    (the atlas's column; the last third, as the labels are judged)."""
+    chi = chirality(C)
+    if chi.ndim < 1 or chi.shape[0] < 1:
+        raise _bad(f"chirality_late: C must have a time axis, got shape {np.shape(C)}")
+    if not 0 < late <= 1:
+        raise _bad(f"chirality_late: late must be in (0, 1], got {late}")
+    k = min(int(np.floor(chi.shape[0] * (1 - late))), chi.shape[0] - 1)
+    return chi[k:].mean(axis=0)
+
+
+def _slope(t, y):
+    """Least-squares slope of y against t."""
+    tc = t - t.mean()
+    return float((tc * (y - y.mean())).sum() / (tc * tc).sum())
+
+
+def growth_rate(t, cj, start=None):
+    """lambda_J, the exponential growth rate (> 0) or decay rate (< 0) of |C_J(t)| ~ exp(lambda_J t),
+    in 1 / (unit of t), from records cj (time, env) (or (time,)) at the times t (time,).
+
+    The fit: least squares of ln|cj| against t over the window t >= t0 + start (t_end - t0), with
+    start = GROWTH['start'] = 1/3 (the last two thirds of the record). Returned as a dict:
+      per_env     the slope of ln|cj_e(t)| of each env, over the window's samples where cj_e is
+                  finite and nonzero (NaN with fewer than GROWTH['min_points'] of them)
+      ensemble    the median of per_env over the envs that have one (the robust ensemble value:
+                  a few envs that leave the linear regime, or jump to another fixed point of
+                  the loop, do not move it)
+      mean_curve  the slope of ln|<s_e cj_e(t)>_e|, the sign-aligned ensemble mean (s_e = the sign
+                  of cj_e at the first record, the seed's): the mean-field rate, in which a part
+                  of C_J that the noise drives with a random sign averages out
+      t0, t1      the window; n_envs the number of envs with a per_env value
+    Why this window (fixed before any run): the record starts at the seed, a mirror-symmetric
+    state plus a tiny C_J. In its first part the loop's fluctuations, the rules' running
+    averages (PiMax's Sigma, 1/eps_sigma = 100 calls; DEP's C_upd, 1/urate calls; the learned
+    model) and the seed's direction among the mirror-odd modes (C_J, (C11 - C22) / 2, the odd
+    part of h and of the model) settle; a third of the record is left to that, two thirds to the
+    fit, whose error falls as the window's length to the -1/2. Runs are sized so that these
+    transients are much shorter than a third."""
+    start = GROWTH["start"] if start is None else float(start)
+    if not 0 <= start < 1:
+        raise _bad(f"growth_rate: start must be in [0, 1), got {start}")
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(cj, dtype=float)
+    if y.ndim == 1:
+        y = y[:, None]
+    if t.ndim != 1 or y.ndim != 2 or y.shape[0] != t.shape[0] or len(t) < 2:
+        raise _bad(f"growth_rate: t must have shape (time,) and cj (time, env) with the same time axis "
+                   f"and at least 2 records, got {t.shape} and {np.shape(cj)}")
+    if not np.all(np.diff(t) > 0):
+        raise _bad("growth_rate: t must increase strictly")
+    t0 = t[0] + start * (t[-1] - t[0])
+    w = t >= t0
+    E = y.shape[1]
+    per = np.full(E, np.nan)
+    for e in range(E):
+        v = y[w, e]
+        ok = np.isfinite(v) & (v != 0)
+        if ok.sum() >= GROWTH["min_points"] and np.ptp(t[w][ok]) > 0:
+            per[e] = _slope(t[w][ok], np.log(np.abs(v[ok])))
+    sign = np.where(y[0] < 0, -1.0, 1.0)
+    mean = (y[w] * sign).mean(axis=1)
+    ok = np.isfinite(mean) & (mean != 0)
+    curve = _slope(t[w][ok], np.log(np.abs(mean[ok]))) if ok.sum() >= GROWTH["min_points"] else np.nan
+    have = np.isfinite(per)
+    return dict(per_env=per, ensemble=float(np.median(per[have])) if have.any() else np.nan,
+                mean_curve=curve, t0=float(t[w][0]), t1=float(t[-1]), n_envs=int(have.sum()))
