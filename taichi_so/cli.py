@@ -6,6 +6,7 @@
     taichi-so run twowheeled --from runs/long/final_state.npz --seconds 60 --out runs/replay
     taichi-so sweep twowheeled --grid wheel_size=1.0:1.2:21 --seeds 16 --out runs/wheels
     taichi-so sweep twowheeled --grid wheel_size=1.0:1.2:21 --grid mass_factor=0.5:2:8 --seeds 16 --batch 64 --ray
+    taichi-so atlas twowheeled --smoke             # the behaviour atlas (docs/atlas.md); --list for its grids
     taichi-so figure --list | taichi-so figure NAME [--smoke]
     taichi-so animate runs/long/run.npz --out x.mp4 [--camera follow|fixed|top] [--panel] [--grid 4x4]
     taichi-so view runs/long/run.npz               # one self-contained HTML file: orbit, play, scrub
@@ -483,6 +484,9 @@ def build_parser():
     sw.add_argument("--threads", type=positive_int, default=None)
     sw.add_argument("--out", default="out/sweep")
     sw.set_defaults(func=cmd_sweep)
+    from . import atlas
+
+    atlas.add_parser(sub)
     fg = sub.add_parser("figure", help="run a figure script (see --list)",
                         description="Run a figure script. Options this command does not know go to the "
                                     "script (e.g. --seeds K --seconds S --seed N; `taichi-so figure NAME --help`).",

@@ -38,7 +38,8 @@ from .errors import ParamError, SnapshotError
 FAIL_ONCE_ENV = "TAICHI_SO_SWEEP_FAIL_ONCE"   # fault injection for the retry test: a marker path
 COLUMNS = ("env", "batch", "seed_index", "env_seed")
 METRICS = ("pattern", "speed", "turn_rate", "periodicity", "period_s", "recurrence", "extent", "elongation",
-           "so2_index", "rotation_angle", "diverged_step")
+           "so2_index", "rotation_angle", "diverged_step",
+           "alive", "c_motion", "chirality", "sensor_periodicity", "sensor_std")   # the last: taichi_so.atlas
 
 
 def make_plan(body, grid, names, seeds, sets, controller, seed, seconds, record_every, batch=None, threads=1):
@@ -79,14 +80,18 @@ def run_batch(plan, k):
     t0 = time.perf_counter()
     sim = Simulation(plan["body"], envs=b - a, seed=seeds, controller=plan["controller"], params=params)
     steps = int(round(plan["seconds"] / sim.dt))
-    out = sim.run(steps=steps, record=("base", "sensors", "controller"), record_every=plan["record_every"])
+    lead = min(steps, int(round(plan.get("record_from", 0.0) / sim.dt)))   # run unrecorded up to record_from [s]
+    if lead:
+        sim.run(steps=lead, record=())
+    out = sim.run(steps=steps - lead, record=("base", "sensors", "controller"), record_every=plan["record_every"])
     dt = sim.dt * plan["record_every"]
+    measure = metrics_hook(plan)
     rows = []
     for i in range(b - a):
         e = a + i
         row = {"env": e, "batch": k, "seed_index": e % plan["seeds"], "env_seed": int(seeds[i])}
         row.update({n: float(plan["params"][n][e]) for n in plan["names"]})
-        row.update(env_metrics(out, i, dt))
+        row.update(measure(out, i, dt))
         row["diverged_step"] = int(sim.diverged.get(i, -1))
         rows.append(row)
     buf = io.BytesIO()
@@ -95,11 +100,25 @@ def run_batch(plan, k):
                 wall=time.perf_counter() - t0)
 
 
-def env_metrics(out, i, dt):
-    """The behaviour metrics of env i of a run's record (second half), from its own columns only."""
+def metrics_hook(plan):
+    """The per-env metrics of a plan: env_metrics, or plan['metrics'] = 'module:function', called
+    as function(out, i, dt, plan) (the atlas's; a name, so that a plan stays plain data)."""
+    name = plan.get("metrics")
+    if not name:
+        return env_metrics
+    import importlib
+
+    module, _, attr = name.partition(":")
+    fn = getattr(importlib.import_module(module), attr)
+    return lambda out, i, dt: fn(out, i, dt, plan)
+
+
+def env_metrics(out, i, dt, start=None):
+    """The behaviour metrics of env i of a run's record from record `start` on (default: the
+    second half), from its own columns only."""
     from . import metrics
 
-    half = out["time"].shape[0] // 2
+    half = out["time"].shape[0] // 2 if start is None else int(start)
     col = {k: np.ascontiguousarray(out[k][half:, i:i + 1]) for k in ("base_pos", "base_vel", "base_angvel")}
     labels, m = metrics.classify(col["base_pos"][..., :2], metrics.motion(col["base_vel"], col["base_angvel"]), dt)
     row = dict(pattern=labels[0], speed=float(m["speed"][0]), turn_rate=float(m["turn_rate"][0]),
