@@ -5,7 +5,8 @@ Every joint force law here is a spring-damper toward a target, integrated implic
 tau~ - (h kd + h^2 kp) qdd, so the ABA pivot gets dimp = h kd + h^2 kp and the explicit part
 tau~ is what remains. Laws: passive springs, joint limits (Scratch tau, dimp), and the joint's
 actuator (Scratch act_tau = its tau~, act_dimp, act_cap): a velocity motor, a PD(+I) position
-servo or LPZRobots' velocity-controlled position servo. The actuator's torque cap is applied
+servo, LPZRobots' velocity-controlled position servo or a force motor (target torque minus an
+implicit damper, MuJoCo's motor and general actuators). The actuator's torque cap is applied
 in the ABA backward pass (kernels/aba.py), where the joint's articulated inertia is known:
 the implicit law is used when its predicted torque lies within the cap, else the capped
 constant (no implicit term).
@@ -14,7 +15,7 @@ import taichi as ti
 
 from . import spatial as sp
 
-from ..enums import ACT_POSITION, ACT_VELOCITY
+from ..enums import ACT_MOTOR, ACT_POSITION, ACT_VELOCITY
 
 
 @ti.func
@@ -76,6 +77,9 @@ def joint_torques(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.t
                     integral = ti.min(0.5, ti.max(-0.5, integral + h * err))
                     s.servo_i[e, b] = integral
                 law, d_law = gain * (err - h * qd) - kd * qd + ki * integral, h * kd + h * h * gain
+            elif at == ACT_MOTOR:
+                kd = m.act_damp[e, b]
+                law, d_law = target - kd * qd, h * kd
             else:
                 err = target - q
                 rate = 0.5 * m.act_vmax[e, b] * err

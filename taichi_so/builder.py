@@ -18,7 +18,7 @@ import numpy as np
 
 from .errors import BodyError
 
-from .enums import (ACT_NONE, ACT_POSITION, ACT_SERVO_VEL, ACT_VELOCITY, JOINT_KINDS,  # noqa: F401 (B.* names)
+from .enums import (ACT_MOTOR, ACT_NONE, ACT_POSITION, ACT_SERVO_VEL, ACT_VELOCITY, JOINT_KINDS,  # noqa: F401 (B.* names)
                     JOINT_PRISMATIC, JOINT_REVOLUTE, SENSOR_BODY_ANGVEL, SENSOR_BODY_LINVEL,
                     SENSOR_BODY_LINVEL_WORLD, SENSOR_JOINT_ANGLE, SENSOR_JOINT_RATE, SENSOR_KINDS, SENSOR_MAP,
                     SHAPE_BOX, SHAPE_CAPSULE, SHAPE_SPHERE)
@@ -26,11 +26,16 @@ from .enums import (ACT_NONE, ACT_POSITION, ACT_SERVO_VEL, ACT_VELOCITY, JOINT_K
 
 @dataclass
 class Material:
-    """LPZRobots substance: roughness (friction), slip (m/s per N), hardness, elasticity."""
+    """LPZRobots substance: roughness (friction), slip (m/s per N), hardness, elasticity.
+    `k` [N/m] and `c` [N s/m], where given, are the contact's spring and damper themselves
+    (the ground's hardness and elasticity then do not enter; its roughness and slip still do):
+    taichi_so.mjcf.load gives its contacts a law scaled by the robot's weight this way."""
     roughness: float = 0.8
     slip: float = 0.01
     hardness: float = 40.0
     elasticity: float = 0.5
+    k: float | None = None
+    c: float | None = None
 
     @staticmethod
     def plastic(roughness=0.8):
@@ -51,6 +56,8 @@ def contact_params(a: Material, b: Material):
     h1, h2 = a.hardness, b.hardness
     k = 100.0 * h1 * h2 / (h1 + h2)
     c = 50.0 * ((1.0 - a.elasticity) * h2 + (1.0 - b.elasticity) * h1) / (h1 + h2)
+    if a.k is not None:
+        k, c = float(a.k), float(a.c or 0.0)
     return k, c, a.roughness * b.roughness, a.slip + b.slip
 
 
@@ -254,6 +261,15 @@ class BodyBuilder:
         desired rate (vmax/2)*error, torque cap power*tanh(2|e|/(hi-lo) + damp)."""
         self._motor(segment, dict(type=ACT_SERVO_VEL, scale=1.0, cap=float(power), gain=float(gain),
                                   damp=float(damp), ki=0.0, lo=float(lo), hi=float(hi), vmax=float(vmax)))
+
+    def force_motor(self, segment, lo, hi, cap, damp=0.0):
+        """Force (torque) motor: u in [-1, 1] -> target torque linear over [lo, hi] (u = 0: their
+        mean), minus an implicit damper `damp` [N m s/rad] on the joint rate; capped at `cap`
+        (np.inf: no cap). MuJoCo's motor, velocity and general actuators without a position term."""
+        if damp < 0:
+            raise BodyError(f"{self.source}: motor on '{segment}': damp must be >= 0, got {damp}")
+        self._motor(segment, dict(type=ACT_MOTOR, scale=1.0, cap=float(cap), gain=0.0, damp=float(damp), ki=0.0,
+                                  lo=float(lo), hi=float(hi), vmax=0.0))
 
     def _motor(self, segment, act):
         i = self._seg(segment)

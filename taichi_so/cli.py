@@ -153,6 +153,8 @@ def cmd_run(args):
         if args.set:
             sim.set_params(parse_sets(args.set, sim.envs))
     else:
+        if args.ignore_unsupported and args.body.partition("?")[0].lower().endswith(".xml"):  # mjcf.load option
+            args.body += ("&" if "?" in args.body else "?") + "ignore_unsupported=1"
         envs = args.envs or 1
         sets = {**RUN_DEFAULTS, **parse_sets(args.set, envs)}
         controller = args.controller or DEFAULT_CONTROLLER.get(args.body, "fixed")
@@ -438,7 +440,9 @@ def build_parser():
                                    "configuration), final_state.npz (a snapshot to restart from) and trajectory.png "
                                    "into --out. Checkpoints are written on the way; an interrupted run continues "
                                    "with --resume DIR, bitwise as if never interrupted.")
-    r.add_argument("body", nargs="?", help="body name (see 'taichi-so bodies')")
+    r.add_argument("body", nargs="?", help="body name (see 'taichi-so bodies') or an MJCF file (.xml, docs/mjcf.md)")
+    r.add_argument("--ignore-unsupported", action="store_true",
+                   help="MJCF files: drop (and list) what taichi-so does not support instead of stopping")
     r.add_argument("--controller", help="controller name (see 'taichi-so controllers'); twowheeled: so2")
     r.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="body, run or controller parameter; VALUE is a number, a list a,b,c or a:b:n (one per env). "

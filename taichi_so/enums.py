@@ -7,6 +7,8 @@ Actuators (Model.act_type), one per actuated joint (kernels/actuators.py):
   ACT_VELOCITY   velocity motor: target rate = scale * u, torque cap
   ACT_POSITION   PD(+I) position servo: target angle from u, torque cap
   ACT_SERVO_VEL  velocity-controlled position servo (LPZRobots' OneAxisServoVel)
+  ACT_MOTOR      force motor: torque = target - damp * qd (target = center + u * halfwidth),
+                 damper implicit, torque cap (MuJoCo's motor and general actuators, taichi_so.mjcf.load)
 Sensor kinds (Model.sensor_kind; also the reward channel's, kernels/sensors.py):
   SENSOR_JOINT_ANGLE        scale * (q - center)
   SENSOR_JOINT_RATE         scale * qd
@@ -26,7 +28,7 @@ of a mirror pair.
 JOINT_NONE, JOINT_REVOLUTE, JOINT_PRISMATIC = 0, 1, 2
 JOINT_KINDS = {"revolute": JOINT_REVOLUTE, "prismatic": JOINT_PRISMATIC}
 
-ACT_NONE, ACT_VELOCITY, ACT_POSITION, ACT_SERVO_VEL = 0, 1, 2, 3
+ACT_NONE, ACT_VELOCITY, ACT_POSITION, ACT_SERVO_VEL, ACT_MOTOR = 0, 1, 2, 3, 4
 
 (SENSOR_JOINT_ANGLE, SENSOR_JOINT_RATE, SENSOR_BODY_ANGVEL, SENSOR_BODY_LINVEL, SENSOR_BODY_LINVEL_WORLD,
  SENSOR_MAP) = range(6)
