@@ -12,6 +12,8 @@ Files in OUT: atlas.json (the atlas's definition; the same atlas into the same O
 another one is an error), STAGE/RULE/ (one sweep each, sweep.py's files), results.csv (+
 results.parquet with pyarrow; one row per env of every sweep) and summary.json (label shares,
 alive counts, wall times and env-steps/s). Columns and their definitions: docs/atlas.md.
+HUMANOID and HEXAPOD rows also carry their figures' claims and measures (fig8_/fig9_,
+fig11_/fig12_ columns: figure_columns), computed by the figures' own functions and thresholds.
 """
 from __future__ import annotations
 
@@ -107,7 +109,9 @@ EPS_TW = (0.1, 0.03, 0.01, 0.003, 0.001)
 EPS_LEGGED = (0.01, 0.003, 0.001)
 LEGGED = dict(perturbations=("kick5", "noise0.003", "noise0.01", "noise0.05"), seeds=8, seconds=900.0,
               sets=(("c_init", 0.0), ("h_init", 0.0)), setting="defaults")   # Figs. 8, 11, 12: C = 0
-LEGGED_SMOKE = dict(LEGGED, perturbations=("kick5", "noise0.01"), seeds=1, seconds=30.0)
+# smoke: the figures' measures need at least their window and rolling span (figures/_humanoid.py:
+# WINDOW_S + ROLL_S = 40 s, its sizes()' minimum); 60 s is the figures' own --smoke length
+LEGGED_SMOKE = dict(LEGGED, perturbations=("kick5", "noise0.01"), seeds=1, seconds=60.0)
 PRESETS = {
     "twowheeled": {
         "full": (
@@ -139,6 +143,18 @@ BATCH = 64          # envs per batch by default (one compiled capacity, taichi_s
 LABELS = ("stage", "rule", "reading", "perturbation", "eps")
 PROTOCOL_PARAMS = ("delta_x", "chi_norm", "noise", "noise_seconds", "noise_after")
 ATLAS_METRICS = ("alive", "c_motion", "chirality", "sensor_periodicity", "sensor_std")
+# the legged bodies' figure measures (figure_columns): per body, the columns in table order
+FIGURE_METRICS = {
+    "humanoid": ("fig8_emerges", "fig8_together", "fig8_symmetric", "fig8_onset", "fig8_amplitude", "fig8_acf",
+                 "fig8_period_s", "fig8_phase_lock", "fig8_frequency_lock", "fig8_mirror_defect",
+                 "fig9_emerges", "fig9_collective", "fig9_onset", "fig9_amplitude", "fig9_acf", "fig9_phase_lock",
+                 "fig9_frequency_lock", "fig9_active_ratio"),
+    "hexapod": ("fig11_sways", "fig11_onset", "fig11_sway_lock", "fig11_sway_airborne",
+                "fig12_jumps", "fig12_after_sway", "fig12_airborne", "fig12_height_acf", "fig12_height_std",
+                "fig12_jump_onset"),
+}
+FIGURE_CLAIMS = {"humanoid": ("fig8_emerges", "fig8_together", "fig8_symmetric", "fig9_emerges", "fig9_collective"),
+                 "hexapod": ("fig11_sways", "fig12_jumps", "fig12_after_sway")}
 
 
 # -- the per-env metrics (sweep.run_batch calls this through plan['metrics']) ---------------------
@@ -174,7 +190,169 @@ def env_metrics(out, i, dt, plan):
     n = x.shape[0]
     xs = metrics.smooth(x, round(1.0 / dt))
     row["sensor_periodicity"] = float(metrics.periodicity(xs, int(1.0 / dt), min(int(60 / dt), n // 2 - 2))[0][0])
+    if "figure" in out:                 # the legged bodies: their figures' measures (record_figures)
+        row.update(figure_columns(plan["body"], out["figure"], i))
     return row
+
+
+# -- the legged bodies: the figures' records and measures ------------------------------------------
+# HUMANOID and HEXAPOD are judged as Figs. 8, 9 (figures/_humanoid.py, fig8_bungee_least_biased.py,
+# fig9_fixed_trunk_back_joint.py) and Figs. 11, 12 (figures/_hexapod.py, fig11_hexapod_sway.py,
+# fig12_hexapod_jump.py) judge their claims: their functions and thresholds, called on the
+# figures' records of the same run. Their plans record with record_figures (sweep's
+# plan['record']) from t = 0 (record_from 0): it runs the figure's run_rule schedule (coarse
+# sensors and base every COARSE_DT up to the last WINDOW_S, then every control step; the
+# HEXAPOD's feet sampled as _hexapod.run_rule samples them), and keeps of the same records the
+# atlas's own ones (RECORD_DT apart from plan['atlas_from'] on, with C) for the columns above.
+FIGURE_BODIES = tuple(FIGURE_METRICS)
+FIG_KEYS = ("time", "base_pos", "base_quat", "base_vel", "base_angvel", "x")   # the figures' record ("sensors", "base")
+FIG_CHUNK_S, FIG_FINE_CHUNK_S = 10.0, 1.0   # the HUMANOID's run in pieces of these before and in the window
+                                            # (the figure runs each whole: the same steps, less memory)
+
+
+def figure_schedule(body, dt, steps):
+    """(every, piece, fine piece, lead) of a figure's run of `steps`: coarse records every `every`
+    steps for the first `lead` steps (run in pieces of `piece`), then every step (in pieces of
+    `fine piece`). HEXAPOD: _hexapod.run_rule's (feet sampled after each piece: every
+    FEET_COARSE_DT, then every FEET_FINE_DT); HUMANOID: _humanoid.run_rule's two calls, in pieces
+    of FIG_CHUNK_S and FIG_FINE_CHUNK_S. A one-line error where the run is too short for the figures' measures."""
+    from taichi_so.figures import _hexapod as hx
+    from taichi_so.figures import _humanoid as hu
+
+    every = max(1, int(round(hu.COARSE_DT / dt)))
+    window = int(round(hu.WINDOW_S / dt))
+    if body == "hexapod":
+        big = every * int(round(hx.FEET_COARSE_DT / hu.COARSE_DT))
+        fine_k = max(1, int(round(hx.FEET_FINE_DT / dt)))
+        lead = (steps - window) - (steps - window) % big
+    else:
+        big = every * max(1, int(round(FIG_CHUNK_S / hu.COARSE_DT)))
+        fine_k = max(1, int(round(FIG_FINE_CHUNK_S / dt)))
+        lead = (steps - window) - (steps - window) % every
+    if steps * dt < hu.WINDOW_S + hu.ROLL_S - 1e-9 or lead <= 0 or (body == "hexapod" and (steps - lead) % fine_k):
+        raise ParamError(f"atlas: {body} runs of {steps * dt:g} s do not fit its figures' records (at least "
+                         f"{hu.WINDOW_S + hu.ROLL_S:g} s; HEXAPOD: whole {hx.FEET_FINE_DT:g} s feet samples)")
+    return every, big, fine_k, lead
+
+
+def record_figures(sim, steps, plan):
+    """plan['record'] of the legged bodies: run `steps` from t = 0 as the body's figure runs
+    (_humanoid.run_rule; HEXAPOD: _hexapod.run_rule, feet contact sampled after each piece) and
+    return the atlas's records (every record_every steps after atlas_from: base, x, C) plus
+    out['figure'] = dict(coarse, fine, model, sensor_names, dt, C_end) for figure_columns."""
+    from taichi_so.figures import _hexapod as hx
+    from taichi_so.figures import _humanoid as hu
+
+    if sim.time != 0.0:
+        raise ParamError("atlas: the figures' records start at t = 0 (plan record_from 0)")
+    every, big, fine_k, lead = figure_schedule(plan["body"], sim.dt, steps)
+    feet = hx._feet(sim) if plan["body"] == "hexapod" else None
+    k = plan["record_every"]
+    first = int(round(plan["atlas_from"] / sim.dt))      # as sweep.run_batch's record_from: records after it
+    mine = []
+
+    def part(n, piece, record_every):
+        parts, down, when = [], [], []
+        done = 0
+        while done < n:
+            m = min(piece, n - done)
+            o = sim.run(steps=m, record=("sensors", "base", "controller"), record_every=record_every)
+            done += m
+            parts.append({key: o[key] for key in FIG_KEYS})
+            step = np.rint(o["time"] / sim.dt).astype(np.int64)
+            keep = (step % k == 0) & (step > first)
+            if keep.any():
+                mine.append({key: o[key][keep] for key in FIG_KEYS + ("C",) if key in o})
+            if feet is not None:
+                down.append(hx._sample(sim, feet))
+                when.append(sim.time)
+        rec = {key: np.concatenate([p[key] for p in parts]) for key in FIG_KEYS}
+        if feet is not None:
+            rec["feet_down"], rec["feet_time"] = np.array(down), np.array(when)
+        return rec
+
+    coarse = part(lead, big, every)
+    fine = part(steps - lead, fine_k, 1)
+    out = {key: np.concatenate([p[key] for p in mine]) for key in mine[0]}
+    out["figure"] = dict(coarse=coarse, fine=fine, model=sim.model, sensor_names=list(sim.sensor_names), dt=sim.dt,
+                         C_end=sim.snapshot()["ctrl_C"])
+    return out
+
+
+class _EnvView:
+    """What the figures' measures read of a Simulation (sensor_names, model, dt, envs,
+    snapshot()['ctrl_C']), for one env of a batch."""
+
+    def __init__(self, fig, i):
+        self.model, self.dt, self.envs = fig["model"], fig["dt"], 1
+        self.sensor_names = list(fig["sensor_names"])
+        self._C = fig["C_end"][i:i + 1]
+
+    def snapshot(self):
+        return {"ctrl_C": self._C}
+
+
+def _env_records(rec, i):
+    return {k: (v[:, i:i + 1] if np.ndim(v) >= 2 else v) for k, v in rec.items()}
+
+
+def _num(v):
+    v = np.asarray(v).reshape(-1)[0]
+    return bool(v) if v.dtype == bool else float(v)
+
+
+def figure_columns(body, fig, i):
+    """Env i's columns of its body's figures (FIGURE_METRICS), from its own records alone: the
+    figures' measures and judges called as the figure calls them (on a batch of this one env).
+      HUMANOID  fig8_*: _humanoid.pattern_measures over all sensors, judged by fig8's judge:
+                  emerges = onset found and the last WINDOW_S periodic (acf > PERIODIC,
+                  amplitude > ONSET); together = emerges and phase and frequency lock > LOCK;
+                  symmetric = emerges and mirror defect < MIRROR
+                fig9_*: the same measures over fig9's LOWER sensors that the HUMANOID has (all but
+                  back_side_bend, a joint of humanoid_fixed only); collective = emerges, together
+                  and every lower sensor active (std >= ACTIVE_FRACTION x the largest: fig9's
+                  judge); fig9_active_ratio = smallest / largest lower-sensor std in the window
+      HEXAPOD   _hexapod.hexapod_measures, judged by fig11's and fig12's judges:
+                  fig11_sways = in the SWAY_S after the onset, sway_lock > LOCK and
+                  sway_airborne < AIR; fig12_jumps = airborne >= AIR in the last window and
+                  height_acf > PERIODIC; fig12_after_sway = jumps, sways and onset < jump_onset
+    Times in s (onset, jump_onset: NaN where none)."""
+    from taichi_so.figures import _humanoid as hu
+
+    sim = _EnvView(fig, i)
+    coarse, fine = _env_records(fig["coarse"], i), _env_records(fig["fine"], i)
+    s = slice(0, 1)
+    row = {}
+    if body == "humanoid":
+        from taichi_so.figures import fig8_bungee_least_biased as f8
+        from taichi_so.figures import fig9_fixed_trunk_back_joint as f9
+
+        m = hu.pattern_measures(sim, coarse, fine)
+        ok = f8.judge(m, sim, coarse, fine, s)
+        row.update(fig8_emerges=ok["emerges"], fig8_together=ok["together"], fig8_symmetric=ok["symmetric"],
+                   fig8_onset=m["onset"], fig8_amplitude=m["amplitude"], fig8_acf=m["acf"], fig8_period_s=m["period"],
+                   fig8_phase_lock=m["phase_lock"], fig8_frequency_lock=m["frequency_lock"],
+                   fig8_mirror_defect=m["mirror_defect"])
+        lower = tuple(n for n in f9.LOWER if n in sim.sensor_names)
+        m = hu.pattern_measures(sim, coarse, fine, lower)
+        std = fine["x"][:, 0][:, [sim.sensor_names.index(n) for n in lower]].std(0)
+        all_active = bool((std >= hu.ACTIVE_FRACTION * std.max()).all())      # fig9.judge's all_active
+        row.update(fig9_emerges=m["emerged"], fig9_collective=m["emerged"] & m["together"] & all_active,
+                   fig9_onset=m["onset"], fig9_amplitude=m["amplitude"], fig9_acf=m["acf"],
+                   fig9_phase_lock=m["phase_lock"], fig9_frequency_lock=m["frequency_lock"],
+                   fig9_active_ratio=std.min() / std.max() if std.max() > 0 else np.nan)
+    elif body == "hexapod":
+        from taichi_so.figures import _hexapod as hx
+        from taichi_so.figures import fig11_hexapod_sway as f11
+        from taichi_so.figures import fig12_hexapod_jump as f12
+
+        m = hx.hexapod_measures(sim, coarse, fine)
+        ok11, ok12 = f11.judge(m, sim, coarse, fine, s), f12.judge(m, sim, coarse, fine, s)
+        row.update(fig11_sways=ok11["sways"], fig11_onset=m["onset"], fig11_sway_lock=m["sway_lock"],
+                   fig11_sway_airborne=m["sway_airborne"], fig12_jumps=ok12["jumps"],
+                   fig12_after_sway=ok12["after sway"], fig12_airborne=m["airborne"], fig12_height_acf=m["height_acf"],
+                   fig12_height_std=m["height_std"], fig12_jump_onset=m["jump_onset"])
+    return {k: _num(v) for k, v in row.items()}
 
 
 # -- plans ----------------------------------------------------------------------------------------
@@ -211,6 +389,9 @@ def sweep_plan(body, stage, rule, batch=BATCH, threads=1):
     record_dt = plan["record_every"] * _dt(body)       # the record at judge_from - LAG_S is the first one
     plan.update(record_from=round(max(0.0, judge_from - LAG_S - record_dt), 9), judge_from=judge_from,
                 metrics="taichi_so.atlas:env_metrics")
+    if body in FIGURE_BODIES:        # the figures' records from t = 0; the atlas's own from the same point
+        figure_schedule(body, _dt(body), int(round(stage.seconds / _dt(body))))     # long enough: or one line
+        plan.update(record_from=0.0, atlas_from=plan["record_from"], record="taichi_so.atlas:record_figures")
     return plan
 
 
@@ -351,10 +532,12 @@ def columns(rows):
     from . import sweep
 
     present = set().union(*(r.keys() for r in rows)) if rows else set()
+    figure = [m for ms in FIGURE_METRICS.values() for m in ms]
     axes = [k for r in rows for k in r if k not in LABELS and k not in PROTOCOL_PARAMS
-            and k not in sweep.COLUMNS and k not in sweep.METRICS]
+            and k not in sweep.COLUMNS and k not in sweep.METRICS and k not in figure]
     fixed = list(LABELS) + list(dict.fromkeys(axes)) + [k for k in PROTOCOL_PARAMS if k in present]
-    return fixed + list(sweep.COLUMNS) + [m for m in sweep.METRICS if m in present]
+    return fixed + list(sweep.COLUMNS) + [m for m in sweep.METRICS if m in present] + [m for m in figure
+                                                                                       if m in present]
 
 
 def write_table(rows, out_dir):
@@ -394,7 +577,16 @@ def summary(rows, info, body, preset):
                            labels={lab: round(labels.count(lab) / len(rs), 4) for lab in metrics.LABELS
                                    if lab in labels},
                            alive=sum(bool(r.get("alive")) for r in rs)))
-    return dict(body=body, preset=preset, thresholds=THRESHOLDS, shares=shares, sweeps=info)
+        claims = [c for c in FIGURE_CLAIMS.get(body, ()) if any(c in r for r in rs)]
+        if claims:                   # the legged bodies: how many envs each figure claim holds in
+            shares[-1]["claims"] = {c: sum(r.get(c) in (True, "True") for r in rs) for c in claims}
+    out = dict(body=body, preset=preset, thresholds=THRESHOLDS, shares=shares, sweeps=info)
+    if body in FIGURE_BODIES:        # the figures' thresholds of the fig*_ columns
+        from taichi_so.figures import _hexapod as hx
+        from taichi_so.figures import _humanoid as hu
+
+        out["figure_thresholds"] = dict(hx.THRESHOLDS if body == "hexapod" else hu.THRESHOLDS)
+    return out
 
 
 # -- command line ---------------------------------------------------------------------------------

@@ -67,7 +67,9 @@ def plan_key(plan):
 
 def run_batch(plan, k):
     """Run batch k of the plan; -> dict(k, rows, diverged {env: step}, state (npz bytes), wall).
-    A pure function of (plan, k); what a Ray task runs."""
+    A pure function of (plan, k); what a Ray task runs. After record_from, plan['record'] (optional)
+    says what is recorded: record groups (default ("base", "sensors", "controller"), every
+    record_every steps), or a recorder 'module:function' that runs the rest of the run itself."""
     from . import runtime
     from .simulation import Simulation, env_seeds
 
@@ -83,7 +85,14 @@ def run_batch(plan, k):
     lead = min(steps, int(round(plan.get("record_from", 0.0) / sim.dt)))   # run unrecorded up to record_from [s]
     if lead:
         sim.run(steps=lead, record=())
-    out = sim.run(steps=steps - lead, record=("base", "sensors", "controller"), record_every=plan["record_every"])
+    record = plan.get("record", ("base", "sensors", "controller"))
+    if isinstance(record, str):     # a recorder 'module:function', called as function(sim, steps, plan) -> out
+        import importlib
+
+        module, _, attr = record.partition(":")
+        out = getattr(importlib.import_module(module), attr)(sim, steps - lead, plan)
+    else:                           # record groups
+        out = sim.run(steps=steps - lead, record=tuple(record), record_every=plan["record_every"])
     dt = sim.dt * plan["record_every"]
     measure = metrics_hook(plan)
     rows = []

@@ -121,3 +121,80 @@ def test_bad_batch_and_another_atlas_in_out_are_one_line_errors(tmp_path, capsys
     assert "holds another atlas" in err and len(err.strip().splitlines()) == 1
     assert _main(["atlas", BODY, "--smoke", "--list"]) == 0
     assert "16 envs x 30 s" in capsys.readouterr().out
+
+
+# -- the legged bodies: their figures' measures -----------------------------------------------------
+
+@pytest.fixture(scope="module")
+def hexapod(tmp_path_factory):
+    out = tmp_path_factory.mktemp("atlas") / "hexapod"
+    rows, _ = atlas.run("hexapod", str(out), "smoke")
+    atlas.write_table(rows, str(out))
+    return out
+
+
+def test_hexapod_columns_are_figs_11_and_12_measures_of_the_same_run(hexapod):
+    """The atlas's fig11_/fig12_ columns equal _hexapod.hexapod_measures and the figures' judges
+    on the figure's own run (_hexapod.run_rule) of the same envs: the atlas's parameters and seeds."""
+    import taichi_so as ts
+    from taichi_so.figures import _hexapod as hx
+    from taichi_so.figures import _humanoid as hu
+    from taichi_so.figures import fig11_hexapod_sway as f11
+    from taichi_so.figures import fig12_hexapod_jump as f12
+
+    rows = _rows(hexapod)
+    (stage, rule, plan), = atlas.plans("hexapod", "smoke")
+    assert len(rows) == plan["envs"] == 4 and stage.seconds >= hu.WINDOW_S + hu.ROLL_S
+    for col in atlas.FIGURE_METRICS["hexapod"] + ("pattern", "alive", "c_motion", "sensor_std", "env_seed"):
+        assert col in rows[0], col
+    assert not any(c.startswith(("fig8", "fig9")) for c in rows[0])
+    assert plan["record_from"] == 0.0 and plan["record"] == "taichi_so.atlas:record_figures"
+    assert all("record" not in p and p["record_from"] > 0 for _, _, p in atlas.plans(BODY, "smoke"))  # unchanged
+
+    seeds = ts.env_seeds(plan["seed"], plan["envs"])
+    assert [int(r["env_seed"]) for r in rows] == seeds.tolist()
+    fixed = dict(hu.START, **hx.tw.protocol_setting("paper"))    # the figures' start and paper protocol ...
+    assert fixed.pop("noise_tau") == 1.0 and "noise_tau" not in plan["params"]   # ... are the atlas's (its default)
+    assert all(plan["params"][k] == [v] * plan["envs"] for k, v in fixed.items())
+    extra = {k: np.asarray(v) for k, v in plan["params"].items() if k not in fixed}   # rate, reading, noise after
+    sim, _, coarse, fine = hx.run_rule("hexapod", rule, plan["envs"], stage.seconds, seeds, "paper", extra=extra,
+                                       conds=[("atlas", {})])
+    m = hx.hexapod_measures(sim, coarse, fine)
+    s = slice(0, plan["envs"])
+    ok = dict(f11.judge(m, sim, coarse, fine, s), **f12.judge(m, sim, coarse, fine, s))
+    want = dict(fig11_sways=ok["sways"], fig11_onset=m["onset"], fig11_sway_lock=m["sway_lock"],
+                fig11_sway_airborne=m["sway_airborne"], fig12_jumps=ok["jumps"], fig12_after_sway=ok["after sway"],
+                fig12_airborne=m["airborne"], fig12_height_acf=m["height_acf"], fig12_height_std=m["height_std"],
+                fig12_jump_onset=m["jump_onset"])
+    assert set(want) == set(atlas.FIGURE_METRICS["hexapod"])
+    for col, values in want.items():
+        for r, v in zip(rows, values):
+            if isinstance(v, (bool, np.bool_)):
+                assert r[col] == str(bool(v)), col
+            else:
+                assert r[col] == repr(float(v)), (col, r[col], v)     # bitwise, NaN included
+    assert np.isfinite(m["height_std"]).all() and (m["height_std"] > 0).all()   # a moving run, not all NaN
+    summ = atlas.summary([dict(r, **{c: r[c] == "True" for c in atlas.FIGURE_CLAIMS["hexapod"]}) for r in rows],
+                         [], "hexapod", "smoke")
+    assert all(set(g["claims"]) == set(atlas.FIGURE_CLAIMS["hexapod"]) for g in summ["shares"])
+
+
+def test_atlas_maps_draws_the_smoke_atlas_and_finds_its_candidate_cells(smoke, tmp_path):
+    """figure atlas_maps on the smoke atlas: its PNGs and tables; a candidate cell is one where a
+    claim's label holds in more than half the seeds, recounted here from results.csv."""
+    from taichi_so.figures import atlas_maps
+
+    res = atlas_maps.main(["--atlas", str(smoke), "--out", str(tmp_path)])
+    for name in ("atlas_maps.png", "atlas_chirality.png", "atlas_tables.md", "atlas_maps.json"):
+        assert (tmp_path / name).exists(), name
+    rows = _rows(smoke)
+    groups = {}
+    for r in rows:
+        key = (r["stage"], r["reading"], r["eps"], r["perturbation"], r["c_init"], r.get("c_angle", ""))
+        groups.setdefault(key, []).append(r["pattern"])
+    want = sum(sum(p == lab for p in ps) > len(ps) / 2 for ps in groups.values()
+               for lab in ("circular pattern", "aligned pattern"))
+    want += sum(sum(p == "irregular" for p in ps) > len(ps) / 2 for k, ps in groups.items()
+                if k[0] == "main" and float(k[2]) > 0.01)
+    assert len(res["candidates"]) == want
+    assert sum(s["envs"] for s in res["shares"]) == len(rows) == 20
