@@ -4,8 +4,8 @@ results.csv (taichi-so atlas) and, where given, chirality_growth.json; plus the 
 for confirmation.
 
 A candidate cell is a cell of the atlas (stage, rule, reading, rate, perturbation, axes) where a
-claim of the paper holds in more than half of its seeds (issue 29: > 4 of 8). The claims and
-their labels, fixed before any atlas run was read:
+claim of the paper holds in more than half of its seeds (issue 29: > 4 of 8); the claims and
+their labels are taichi_so.atlas.CLAIMS, fixed before any atlas run was read:
   CP         label 'circular pattern' (Figs. 4 B, 5, 7 at size 1.15), any cell
   aligned    label 'aligned pattern' (Fig. 7 at size 1.1), any cell
   irregular  label 'irregular' at rate > 0.01 (Fig. 4 A), the main stage
@@ -27,48 +27,21 @@ import numpy as np
 from taichi_so.figures import _cli
 
 NAME = "atlas_maps"
-MAJORITY = 0.5          # a claim holds in a cell when it holds in more than this share of its seeds
-CLAIMS = {
-    "CP": (("circular pattern",), None),
-    "aligned": (("aligned pattern",), None),
-    "irregular": (("irregular",), lambda r: float(r["eps"]) > 0.01 and r["stage"] == "main"),
-}
 LABELS = ("rest", "spin", "circle", "straight", "circular pattern", "aligned pattern", "irregular")
 COLOURS = ("0.75", "tab:purple", "tab:blue", "tab:green", "tab:red", "tab:orange", "k")
-CELL_KEYS = ("stage", "rule", "reading", "eps", "perturbation")
 
 
 def read(path):
-    with open(path) as fh:
-        return list(csv.DictReader(fh))
+    from taichi_so.atlas import read_table
 
-
-def axes_of(rows):
-    """The stage's extra axes present in the table (c_init, wheel_size, c_angle)."""
-    return [k for k in ("c_init", "wheel_size", "c_angle") if rows and k in rows[0] and any(r[k] for r in rows)]
-
-
-def cells(rows):
-    """{cell key: [rows]}, the key = CELL_KEYS + the axes' values."""
-    axes = axes_of(rows)
-    out = collections.OrderedDict()
-    for r in rows:
-        out.setdefault(tuple(r[k] for k in CELL_KEYS) + tuple(r[k] for k in axes), []).append(r)
-    return out, axes
+    return read_table(path)
 
 
 def candidates(rows):
-    """[(claim, cell, holds, of)] of the cells where a claim holds in more than MAJORITY."""
-    found = []
-    groups, axes = cells(rows)
-    for key, rs in groups.items():
-        for claim, (labels, where) in CLAIMS.items():
-            if where is not None and not where(rs[0]):
-                continue
-            holds = sum(r["pattern"] in labels for r in rs)
-            if holds > MAJORITY * len(rs):
-                found.append(dict(claim=claim, cell=dict(zip(CELL_KEYS + tuple(axes), key)), holds=holds, of=len(rs)))
-    return found
+    """taichi_so.atlas.candidates: the cells where a claim holds in more than half the seeds."""
+    from taichi_so.atlas import candidates as found
+
+    return found(rows)
 
 
 def shares(rows):
@@ -210,12 +183,14 @@ def tables(rows, found, info):
                    + " | ".join(f"{s['labels'][k]:.3f}" for k in LABELS)
                    + f" | {s['alive']} | {s['diverged']} | "
                    + ("n/a" if s["chirality_median"] is None else f"{s['chirality_median']:.2g}") + " |")
+    from taichi_so.atlas import CELL_AXES, CELL_KEYS, MAJORITY
+
     out += ["", f"Candidate cells (a claim in more than {MAJORITY:g} of the seeds): {len(found)}", ""]
     if found:
-        keys = list(found[0]["cell"])
+        keys = [k for k in CELL_KEYS + CELL_AXES if any(k in f["cell"] for f in found)]
         out += ["| claim | " + " | ".join(keys) + " | holds |", "|" + "---|" * (len(keys) + 2)]
         for f in found:
-            out.append(f"| {f['claim']} | " + " | ".join(str(f["cell"][k]) for k in keys) + f" | {f['holds']}/{f['of']} |")
+            out.append(f"| {f['claim']} | " + " | ".join(f["cell"].get(k, "") for k in keys) + f" | {f['holds']}/{f['of']} |")
     if info:
         out += ["", "| stage | rule | envs | batches run | wall [s] | env-steps/s |", "|---|---|---|---|---|---|"]
         for i in info:
@@ -262,6 +237,8 @@ def main(argv=None):
     _cli.write_text(os.path.join(out, "atlas_tables.md"), "\n".join(lines) + "\n")
     for line in lines:
         print(line)
+    from taichi_so.atlas import CLAIMS, MAJORITY
+
     counts = collections.Counter(f["claim"] for f in found)
     result = dict(figure=NAME, atlas=args.atlas, envs=len(rows), shares=shares(rows), candidates=found,
                   claims={k: dict(claim=f"cells where '{k}' holds in more than {MAJORITY:g} of the seeds",

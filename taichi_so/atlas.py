@@ -85,6 +85,8 @@ class Stage:
     seconds: float = 3600.0
     sets: tuple = ()                # ((parameter, value), ...) for every env
     setting: str = "twowheeled"     # the rules' setting: 'twowheeled' (TWOWHEELED_SETTING) or 'defaults'
+    seed: int = 1                   # the sweeps' seed (SEED; another seed gives fresh noise seeds)
+    only: tuple = ()                # if given, the cells kept: ((rule, reading, eps, perturbation, *axis values), ...)
 
     def rules(self):
         return [r for r in RULE_ORDER if any(rr == r for rr, _ in self.readings)]
@@ -94,7 +96,7 @@ class Stage:
         axes = [v for _, v in self.axes]
         out = []
         for (rr, reading), eps, pert, *vals in itertools.product(self.readings, self.eps, self.perturbations, *axes):
-            if rr != rule:
+            if rr != rule or (self.only and (rule, reading, float(eps), pert, *map(float, vals)) not in self.only):
                 continue
             p = dict(READINGS[rule][reading], **{RATE[rule]: eps}, **PERTURBATIONS[pert])
             p.update({name: v for (name, _), v in zip(self.axes, vals)})
@@ -361,6 +363,8 @@ def get_stages(body, preset="full", stages=None):
     """The stages of a body's preset (all, or those named in `stages`); one-line errors."""
     if body not in PRESETS:
         raise ParamError(f"atlas: body '{body}' has no atlas; allowed: {', '.join(PRESETS)}")
+    if not isinstance(preset, str):      # explicit stages (the confirmation's)
+        return [s for s in preset if not stages or s.name in stages]
     if preset not in PRESETS[body]:
         raise ParamError(f"atlas: --preset '{preset}' is not a preset of {body}; allowed: {', '.join(PRESETS[body])}")
     found = PRESETS[body][preset]
@@ -383,7 +387,7 @@ def sweep_plan(body, stage, rule, batch=BATCH, threads=1):
     grid = {k: np.repeat([p.get(k, default[k]) for _, p in cells], stage.seeds) for k in names}
     setting = TWOWHEELED_SETTING[rule] if stage.setting == "twowheeled" else {}
     sets = {k: v for k, v in dict(setting, **dict(stage.sets)).items() if k in default}
-    plan = sweep.make_plan(body, grid, names, stage.seeds, sets, rule, SEED, stage.seconds,
+    plan = sweep.make_plan(body, grid, names, stage.seeds, sets, rule, stage.seed, stage.seconds,
                            max(1, int(round(RECORD_DT / _dt(body)))), batch=batch, threads=threads)
     judge_from = stage.seconds - stage.seconds * LATE
     record_dt = plan["record_every"] * _dt(body)       # the record at judge_from - LAG_S is the first one
@@ -467,12 +471,13 @@ def run(body, out_dir, preset="full", stages=None, batch=BATCH, threads=1, ray_a
     check(body, todo)
     stage_names = list(dict.fromkeys(s.name for s, _, _ in todo))
     os.makedirs(out_dir, exist_ok=True)
+    name = preset if isinstance(preset, str) else "confirm"
     with files.Lock(out_dir):            # one atlas writer per folder; each sweep below locks its own
-        _claim(out_dir, body, preset, stage_names, atlas_key(todo))
+        _claim(out_dir, body, name, stage_names, atlas_key(todo))
         rows, info = _run(body, out_dir, preset, stages, todo, ray_address, say)
         if write:
             paths = write_table(rows, out_dir)
-            summ = summary(rows, info, body, preset)
+            summ = summary(rows, info, body, name)
             summ["wall"] = time.perf_counter() - t0
             path = os.path.join(out_dir, "summary.json")
             _write(path, json.dumps(summ, indent=1).encode())
@@ -589,7 +594,101 @@ def summary(rows, info, body, preset):
     return out
 
 
+# -- candidates and their confirmation ---------------------------------------------------------------
+# Fixed before any atlas run was read (issue 29, "Confirmation"). A claim holds in a cell when its
+# label is that of more than MAJORITY of the cell's seeds; a candidate cell (> 4 of 8) is re-run
+# with CONFIRM_SEEDS fresh seeds (sweep seed CONFIRM_SEED instead of the atlas's 1), TWOWHEELED
+# for 3600 s, and the claim is confirmed where it holds there in more than MAJORITY of them.
+MAJORITY = 0.5
+CLAIMS = {        # claim -> (labels, which rows it is judged on)
+    "CP": (("circular pattern",), lambda r: True),                              # Figs. 4 B, 5, 7 (1.15)
+    "aligned": (("aligned pattern",), lambda r: True),                         # Fig. 7 (size 1.1)
+    "irregular": (("irregular",), lambda r: float(r["eps"]) > 0.01 and r["stage"] == "main"),   # Fig. 4 A
+}
+CELL_KEYS = ("stage", "rule", "reading", "eps", "perturbation")
+CELL_AXES = ("c_init", "wheel_size", "c_angle")
+CONFIRM_SEEDS = 16
+CONFIRM_SEED = 2
+CONFIRM_SECONDS = {"twowheeled": 3600.0}
+
+
+def read_table(path):
+    with open(path) as fh:
+        return list(csv.DictReader(fh))
+
+
+def cell_of(r):
+    """The cell of a table row: CELL_KEYS and the axes it has (a dict of strings)."""
+    return {k: str(r[k]) for k in CELL_KEYS + CELL_AXES if r.get(k) not in (None, "")}
+
+
+def candidates(rows):
+    """[dict(claim, cell, holds, of)] of the cells where a claim holds in more than MAJORITY of the seeds."""
+    groups = {}
+    for r in rows:
+        groups.setdefault(tuple(sorted(cell_of(r).items())), []).append(r)
+    found = []
+    for key, rs in groups.items():
+        for claim, (labels, where) in CLAIMS.items():
+            if not where(rs[0]):
+                continue
+            holds = sum(r["pattern"] in labels for r in rs)
+            if holds > MAJORITY * len(rs):
+                found.append(dict(claim=claim, cell=dict(key), holds=holds, of=len(rs)))
+    return found
+
+
+def confirm_stages(body, atlas_dir):
+    """(stages, found): one stage per atlas stage that has candidate cells, holding only those cells,
+    CONFIRM_SEEDS fresh seeds each; found = candidates(atlas_dir/results.csv)."""
+    from .sweep import _read_json
+
+    path = os.path.join(atlas_dir, "results.csv")
+    if not os.path.exists(path) or not os.path.exists(os.path.join(atlas_dir, "atlas.json")):
+        raise ParamError(f"atlas: --confirm {atlas_dir} is not a finished atlas (no results.csv or atlas.json)")
+    old = _read_json(os.path.join(atlas_dir, "atlas.json"), "atlas definition")
+    if old.get("body") != body:
+        raise ParamError(f"atlas: --confirm {atlas_dir} is an atlas of {old.get('body')}, not {body}")
+    found = candidates(read_table(path))
+    stages = []
+    for st in get_stages(body, old["preset"], old.get("stages")):
+        keep = {(c["cell"]["rule"], c["cell"]["reading"], float(c["cell"]["eps"]), c["cell"]["perturbation"],
+                 *[float(c["cell"][a]) for a, _ in st.axes]) for c in found if c["cell"]["stage"] == st.name}
+        if keep:
+            stages.append(Stage(f"confirm_{st.name}", st.readings, st.eps, st.perturbations, st.axes,
+                                seeds=CONFIRM_SEEDS, seconds=CONFIRM_SECONDS.get(body, st.seconds), sets=st.sets,
+                                setting=st.setting, seed=CONFIRM_SEED, only=tuple(sorted(keep))))
+    return stages, found
+
+
+def confirmation(found, rows):
+    """Each candidate with its count over the confirmation's seeds: holds_16, of_16, confirmed."""
+    out = []
+    for c in found:
+        cell = dict(c["cell"], stage="confirm_" + c["cell"]["stage"])
+        rs = [r for r in rows if all(str(r.get(k, "")) == v for k, v in cell.items())]
+        labels, _ = CLAIMS[c["claim"]]
+        holds = sum(r["pattern"] in labels for r in rs)
+        out.append(dict(c, holds_confirm=holds, of_confirm=len(rs), confirmed=bool(rs) and holds > MAJORITY * len(rs)))
+    return out
+
+
 # -- command line ---------------------------------------------------------------------------------
+
+def write_confirmation(conf, out_dir, say):
+    """confirmation.json and confirmation.md (the table) into out_dir."""
+    keys = [k for k in CELL_KEYS + CELL_AXES if any(k in c["cell"] for c in conf)]
+    lines = ["| claim | " + " | ".join(keys) + " | atlas | confirmation | confirmed |",
+             "|" + "---|" * (len(keys) + 4)]
+    for c in conf:
+        lines.append(f"| {c['claim']} | " + " | ".join(c["cell"].get(k, "") for k in keys)
+                     + f" | {c['holds']}/{c['of']} | {c['holds_confirm']}/{c['of_confirm']} | "
+                     + ("yes" if c["confirmed"] else "no") + " |")
+    _write(os.path.join(out_dir, "confirmation.json"), json.dumps(conf, indent=1).encode())
+    _write(os.path.join(out_dir, "confirmation.md"), ("\n".join(lines) + "\n").encode())
+    say(f"{sum(c['confirmed'] for c in conf)} of {len(conf)} candidate cells confirmed; "
+        f"{os.path.join(out_dir, 'confirmation.md')}")
+
 
 def add_parser(subparsers):
     """`taichi-so atlas BODY ...` on an argparse subparsers object; its func is main."""
@@ -606,6 +705,9 @@ def add_parser(subparsers):
     ap.add_argument("--smoke", action="store_true", help="the smoke preset: a small grid, well under a minute")
     ap.add_argument("--stage", action="append", metavar="NAME", help="run only this stage (repeatable)")
     ap.add_argument("--list", action="store_true", help="print the preset's stages and sizes, run nothing")
+    ap.add_argument("--confirm", metavar="ATLAS_DIR",
+                    help=f"re-run the candidate cells of a finished atlas (a claim in more than half its seeds) with "
+                         f"{CONFIRM_SEEDS} fresh seeds; writes confirmation.json and .md into --out")
     ap.add_argument("--batch", type=positive_int, default=BATCH, help=f"envs per batch (default {BATCH})")
     ap.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
                     help="run the batches as Ray tasks: alone, a local cluster; 'auto' or HOST:PORT joins one")
@@ -619,7 +721,7 @@ def describe(body, preset, stages=None):
     lines = []
     for s in get_stages(body, preset, stages):
         axes = "; ".join(f"{n} {', '.join(f'{v:g}' for v in vals)}" for n, vals in s.axes)
-        lines.append(f"{body} {preset} {s.name}: {len(s.readings)} readings x eps {', '.join(f'{e:g}' for e in s.eps)} "
+        lines.append(f"{body} {preset if isinstance(preset, str) else 'confirm'} {s.name}: {len(s.readings)} readings x eps {', '.join(f'{e:g}' for e in s.eps)} "
                      f"x perturbation {', '.join(s.perturbations)}" + (f" x {axes}" if axes else "")
                      + f" x {s.seeds} seeds = {s.envs()} envs x {s.seconds:g} s")
     return "\n".join(lines)
@@ -636,18 +738,30 @@ def main(args) -> int:
         if args.smoke and args.preset not in (None, "smoke"):
             raise ParamError(f"atlas: --smoke and --preset '{args.preset}' contradict each other; give one")
         preset = "smoke" if args.smoke else (args.preset or "full")
+        found = None
+        if args.confirm:
+            if args.smoke or args.preset:
+                raise ParamError("atlas: --confirm takes its cells from the atlas it is given; drop --smoke/--preset")
+            preset, found = confirm_stages(args.body, args.confirm)
+            if not preset:
+                print(f"taichi-so atlas: {args.confirm} has no candidate cell (no claim in more than half of a cell's "
+                      f"seeds): nothing to confirm", file=sys.stderr)
+                return 0
         listing = describe(args.body, preset, args.stage)
         if args.list:
             print(listing)
             return 0
-        out = args.out or os.path.join("out", f"atlas_{args.body}" + ("_smoke" if preset == "smoke" else ""))
+        out = args.out or (os.path.join(args.confirm, "confirm") if args.confirm else
+                           os.path.join("out", f"atlas_{args.body}" + ("_smoke" if preset == "smoke" else "")))
         if args.ray is None:
             if args.threads or not runtime.is_initialised():    # a caller's Taichi is kept as it is
                 init(threads=args.threads)
         else:
             sweep.require_ray()
-        run(args.body, out, preset, args.stage, batch=args.batch, threads=args.threads or 1,
-            ray_address=args.ray, say=say, write=True)
+        rows, _ = run(args.body, out, preset, args.stage, batch=args.batch, threads=args.threads or 1,
+                      ray_address=args.ray, say=say, write=True)
+        if found is not None:
+            write_confirmation(confirmation(found, [{k: str(v) for k, v in r.items()} for r in rows]), out, say)
         return 0
     except TaichiSOError as err:
         print(f"taichi-so: {err}", file=sys.stderr)

@@ -198,3 +198,34 @@ def test_atlas_maps_draws_the_smoke_atlas_and_finds_its_candidate_cells(smoke, t
                 if k[0] == "main" and float(k[2]) > 0.01)
     assert len(res["candidates"]) == want
     assert sum(s["envs"] for s in res["shares"]) == len(rows) == 20
+
+
+def test_confirmation_reruns_only_the_candidate_cells_with_fresh_seeds(smoke):
+    """--confirm's plan from the smoke atlas: one stage per atlas stage with candidates, holding
+    exactly the candidate cells, 16 seeds from another sweep seed, 3600 s; and the judgement."""
+    rows = _rows(smoke)
+    found = atlas.candidates(rows)
+    stages, found2 = atlas.confirm_stages(BODY, str(smoke))
+    assert found2 == found
+    cells = {(c["cell"]["stage"], c["cell"]["rule"], c["cell"]["reading"], float(c["cell"]["eps"]),
+              c["cell"]["perturbation"]) for c in found}
+    planned = set()
+    for st in stages:
+        assert st.name.startswith("confirm_") and st.seeds == atlas.CONFIRM_SEEDS == 16 and st.seconds == 3600.0
+        assert st.seed == atlas.CONFIRM_SEED != atlas.SEED
+        for rule in st.rules():
+            for (reading, eps, pert, *_), _p in st.cells(rule):
+                planned.add((st.name[len("confirm_"):], rule, reading, float(eps), pert))
+            plan = atlas.sweep_plan(BODY, st, rule)
+            assert plan["seed"] == atlas.CONFIRM_SEED and plan["envs"] == len(st.cells(rule)) * 16
+    assert planned == cells
+    # the judgement: more than half of the confirmation's seeds
+    c = dict(claim="CP", cell=dict(stage="main", rule="ulr", reading="measured", eps="0.001",
+                                   perturbation="kick5", c_init="1.0"), holds=5, of=8)
+    row = dict(stage="confirm_main", rule="ulr", reading="measured", eps="0.001", perturbation="kick5", c_init="1.0")
+    for holds, confirmed in ((8, False), (9, True)):
+        conf_rows = [dict(row, pattern="circular pattern")] * holds + [dict(row, pattern="circle")] * (16 - holds)
+        got = atlas.confirmation([c], conf_rows)[0]
+        assert (got["holds_confirm"], got["of_confirm"], got["confirmed"]) == (holds, 16, confirmed)
+    with pytest.raises(atlas.ParamError, match="not a finished atlas"):
+        atlas.confirm_stages(BODY, str(smoke / "nowhere"))
