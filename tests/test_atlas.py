@@ -229,3 +229,30 @@ def test_confirmation_reruns_only_the_candidate_cells_with_fresh_seeds(smoke):
         assert (got["holds_confirm"], got["of_confirm"], got["confirmed"]) == (holds, 16, confirmed)
     with pytest.raises(atlas.ParamError, match="not a finished atlas"):
         atlas.confirm_stages(BODY, str(smoke / "nowhere"))
+
+
+def test_atlas_video_tiles_the_first_env_of_each_label_replayed_bitwise(smoke, tmp_path):
+    """figure atlas_video on the smoke atlas: one MP4 with a tile per label found, each the first
+    row of results.csv with that label (table order), re-run alone from its sweep's plan and seed
+    and ending bitwise in the final C and base position its atlas batch saved."""
+    import imageio_ffmpeg
+
+    from taichi_so.figures import atlas_video
+
+    res = atlas_video.main(["--atlas", str(smoke), "--out", str(tmp_path), "--seconds", "2"])
+    rows = _rows(smoke)
+    first = {}
+    for k, r in enumerate(rows):
+        first.setdefault(r["pattern"], k)
+    assert set(res["labels"]) == set(first) and len(res["labels"]) == len(first)
+    for lab, c in res["chosen"].items():
+        assert c["row_index"] == first[lab] and c["row"] == rows[first[lab]], lab
+        assert c["replay"]["final_C_bitwise"] and c["replay"]["final_base_pos_bitwise"], lab
+        assert c["replay"]["env_seed"] == int(rows[first[lab]]["env_seed"])
+    mp4 = tmp_path / "atlas_video.mp4"
+    assert mp4.exists() and (tmp_path / "atlas_video.json").exists()
+    frames = imageio_ffmpeg.read_frames(str(mp4))
+    meta = next(frames)
+    nx, ny = res["grid"]
+    assert nx * ny >= len(first) and tuple(meta["size"]) == (nx * 320, ny * 240)
+    assert sum(1 for _ in frames) == res["frames"] >= 2 * atlas_video.FPS - 2

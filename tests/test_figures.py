@@ -162,8 +162,8 @@ def test_every_figure_has_a_smoke_test():
 
     tested = set(TWOWHEELED_FIGURES) | {"fig3_elastic_ground", "autistic_vehicle", "bodies", "claims_table",
                                         "fig1_braitenberg_man", "sect7_3_start_in_mode", "fig14_reward_forward", "videos",
-                                        "chirality_growth", "atlas_maps"}  # the last two: test_chirality, test_atlas | set(HUMANOID_LEARNING) \
-        | set(HEXAPOD)
+                                        "chirality_growth", "atlas_maps", "atlas_video"} | set(HUMANOID_LEARNING) \
+        | set(HEXAPOD)        # chirality_growth: test_chirality; atlas_maps, atlas_video: test_atlas
     assert set(figures.names()) == tested
 
 
