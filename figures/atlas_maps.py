@@ -37,11 +37,11 @@ def read(path):
     return read_table(path)
 
 
-def candidates(rows):
+def candidates(rows, body="twowheeled"):
     """taichi_so.atlas.candidates: the cells where a claim holds in more than half the seeds."""
     from taichi_so.atlas import candidates as found
 
-    return found(rows)
+    return found(rows, body)
 
 
 def shares(rows):
@@ -222,7 +222,11 @@ def main(argv=None):
     out = args.out or args.atlas
     os.makedirs(out, exist_ok=True)
     rows = read(path)
-    found = candidates(rows)
+    body = "twowheeled"
+    if os.path.exists(os.path.join(args.atlas, "atlas.json")):
+        with open(os.path.join(args.atlas, "atlas.json")) as fh:
+            body = json.load(fh).get("body", body)
+    found = candidates(rows, body)
     info = []
     summ = os.path.join(args.atlas, "summary.json")
     if os.path.exists(summ):
@@ -242,7 +246,7 @@ def main(argv=None):
     counts = collections.Counter(f["claim"] for f in found)
     result = dict(figure=NAME, atlas=args.atlas, envs=len(rows), shares=shares(rows), candidates=found,
                   claims={k: dict(claim=f"cells where '{k}' holds in more than {MAJORITY:g} of the seeds",
-                                  text=str(counts.get(k, 0))) for k in CLAIMS})
+                                  text=str(counts.get(k, 0))) for k in CLAIMS[body]})
     return _cli.finish(out, NAME, result)
 
 

@@ -600,10 +600,28 @@ def summary(rows, info, body, preset):
 # with CONFIRM_SEEDS fresh seeds (sweep seed CONFIRM_SEED instead of the atlas's 1), TWOWHEELED
 # for 3600 s, and the claim is confirmed where it holds there in more than MAJORITY of them.
 MAJORITY = 0.5
-CLAIMS = {        # claim -> (labels, which rows it is judged on)
-    "CP": (("circular pattern",), lambda r: True),                              # Figs. 4 B, 5, 7 (1.15)
-    "aligned": (("aligned pattern",), lambda r: True),                         # Fig. 7 (size 1.1)
-    "irregular": (("irregular",), lambda r: float(r["eps"]) > 0.01 and r["stage"] == "main"),   # Fig. 4 A
+
+
+def _label(*labels):
+    return lambda r: r["pattern"] in labels
+
+
+def _true(column):
+    return lambda r: str(r.get(column)) == "True"
+
+
+def _everywhere(r):
+    return True
+
+
+CLAIMS = {        # body -> claim -> (does it hold in a row, which rows it is judged on)
+    "twowheeled": {
+        "CP": (_label("circular pattern"), _everywhere),                        # Figs. 4 B, 5, 7 (1.15)
+        "aligned": (_label("aligned pattern"), _everywhere),                   # Fig. 7 (size 1.1)
+        "irregular": (_label("irregular"), lambda r: float(r["eps"]) > 0.01 and r["stage"] == "main"),  # Fig. 4 A
+    },
+    # the legged bodies: the figures' own judges (figure_columns), one claim per FIGURE_CLAIMS column
+    **{body: {c: (_true(c), _everywhere) for c in cols} for body, cols in FIGURE_CLAIMS.items()},
 }
 CELL_KEYS = ("stage", "rule", "reading", "eps", "perturbation")
 CELL_AXES = ("c_init", "wheel_size", "c_angle")
@@ -622,17 +640,18 @@ def cell_of(r):
     return {k: str(r[k]) for k in CELL_KEYS + CELL_AXES if r.get(k) not in (None, "")}
 
 
-def candidates(rows):
-    """[dict(claim, cell, holds, of)] of the cells where a claim holds in more than MAJORITY of the seeds."""
+def candidates(rows, body="twowheeled"):
+    """[dict(claim, cell, holds, of)] of the cells where one of the body's CLAIMS holds in more than
+    MAJORITY of the seeds."""
     groups = {}
     for r in rows:
         groups.setdefault(tuple(sorted(cell_of(r).items())), []).append(r)
     found = []
     for key, rs in groups.items():
-        for claim, (labels, where) in CLAIMS.items():
+        for claim, (test, where) in CLAIMS[body].items():
             if not where(rs[0]):
                 continue
-            holds = sum(r["pattern"] in labels for r in rs)
+            holds = sum(test(r) for r in rs)
             if holds > MAJORITY * len(rs):
                 found.append(dict(claim=claim, cell=dict(key), holds=holds, of=len(rs)))
     return found
@@ -649,7 +668,7 @@ def confirm_stages(body, atlas_dir):
     old = _read_json(os.path.join(atlas_dir, "atlas.json"), "atlas definition")
     if old.get("body") != body:
         raise ParamError(f"atlas: --confirm {atlas_dir} is an atlas of {old.get('body')}, not {body}")
-    found = candidates(read_table(path))
+    found = candidates(read_table(path), body)
     stages = []
     for st in get_stages(body, old["preset"], old.get("stages")):
         keep = {(c["cell"]["rule"], c["cell"]["reading"], float(c["cell"]["eps"]), c["cell"]["perturbation"],
@@ -661,14 +680,14 @@ def confirm_stages(body, atlas_dir):
     return stages, found
 
 
-def confirmation(found, rows):
-    """Each candidate with its count over the confirmation's seeds: holds_16, of_16, confirmed."""
+def confirmation(found, rows, body="twowheeled"):
+    """Each candidate with its count over the confirmation's seeds: holds_confirm, of_confirm, confirmed."""
     out = []
     for c in found:
         cell = dict(c["cell"], stage="confirm_" + c["cell"]["stage"])
         rs = [r for r in rows if all(str(r.get(k, "")) == v for k, v in cell.items())]
-        labels, _ = CLAIMS[c["claim"]]
-        holds = sum(r["pattern"] in labels for r in rs)
+        test, _ = CLAIMS[body][c["claim"]]
+        holds = sum(test(r) for r in rs)
         out.append(dict(c, holds_confirm=holds, of_confirm=len(rs), confirmed=bool(rs) and holds > MAJORITY * len(rs)))
     return out
 
@@ -761,7 +780,8 @@ def main(args) -> int:
         rows, _ = run(args.body, out, preset, args.stage, batch=args.batch, threads=args.threads or 1,
                       ray_address=args.ray, say=say, write=True)
         if found is not None:
-            write_confirmation(confirmation(found, [{k: str(v) for k, v in r.items()} for r in rows]), out, say)
+            write_confirmation(confirmation(found, [{k: str(v) for k, v in r.items()} for r in rows], args.body),
+                               out, say)
         return 0
     except TaichiSOError as err:
         print(f"taichi-so: {err}", file=sys.stderr)
