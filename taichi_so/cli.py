@@ -371,13 +371,32 @@ def cmd_figure(args):
     return 0
 
 
+def _check_ffmpeg():
+    """MP4 needs the ffmpeg binary that imageio-ffmpeg (a dependency of taichi-so) ships."""
+    from .errors import ParamError
+
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise ParamError("out: MP4 needs ffmpeg, which the imageio-ffmpeg package ships: pip install imageio-ffmpeg "
+                         "(or write a GIF: --out x.gif)") from None
+    try:
+        imageio_ffmpeg.get_ffmpeg_exe()
+    except RuntimeError:
+        raise ParamError("out: MP4 needs ffmpeg and imageio-ffmpeg found none for this platform: install ffmpeg or "
+                         "set IMAGEIO_FFMPEG_EXE to one (or write a GIF: --out x.gif)") from None
+
+
 def cmd_animate(args):
     from . import init
     from .video import parse_grid, parse_size, write_video
 
     size, grid = parse_size(args.size), parse_grid(args.grid) if args.grid else None
+    out = args.out or os.path.splitext(args.log)[0] + ".mp4"      # default: an MP4 next to the log
+    if os.path.splitext(out)[1].lower() == ".mp4":
+        _check_ffmpeg()
     init(threads=args.threads)
-    path = write_video(args.log, args.out, camera=args.camera, env=args.env, grid=grid, fps=args.fps, size=size,
+    path = write_video(args.log, out, camera=args.camera, env=args.env, grid=grid, fps=args.fps, size=size,
                        seconds=args.seconds, start=args.start, panel=args.panel, trail=not args.no_trail,
                        frames=args.frames, progress=FrameProgress())
     print(f"taichi-so: wrote {path}", file=sys.stderr)
@@ -505,10 +524,10 @@ def build_parser():
     fg.set_defaults(func=cmd_figure)
     p.figure_parser = fg
     an = sub.add_parser("animate", help="write an MP4 or GIF of a run log: the shaded bodies, their path, the brain",
-                        description="Ray-cast video of a run log (headless, CPU or GPU). MP4 (H.264) needs the "
-                                    "imageio-ffmpeg package (pip install 'taichi-so[video]'); GIF needs nothing.")
+                        description="Ray-cast video of a run log (headless, CPU or GPU): MP4 (H.264, through the ffmpeg "
+                                    "that the imageio-ffmpeg dependency ships) by default, GIF with --out x.gif.")
     an.add_argument("log", help="a run.npz written by taichi-so run (records 'base' and 'joints')")
-    an.add_argument("--out", help="output .mp4 or .gif (default: next to the log, .gif)")
+    an.add_argument("--out", help="output .mp4 or .gif (default: next to the log, .mp4)")
     an.add_argument("--camera", default="follow", help="follow (default), fixed or top")
     an.add_argument("--env", type=int, default=0, help="the env to draw (with --grid: the first tile)")
     an.add_argument("--grid", metavar="CxR", help="tile C x R envs (env, env+1, ...) labelled by their parameters")

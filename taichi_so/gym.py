@@ -13,6 +13,17 @@ episode ends resets that env (its action is ignored, reward 0). `reset(seed=s)` 
 the seeds `env_seeds(s, num_envs)`; the same seed gives the same observations bit for bit, and
 an env's k-th episode after a reset has its own seed derived from that env's.
 
+Gymnasium ids: `import taichi_so.gym` registers `taichi_so/<Body>-v0` for each built-in body
+(`GYM_IDS`: taichi_so/Twowheeled-v0, taichi_so/Hexapod-v0, taichi_so/Humanoid-v0, ...), so that
+`gymnasium.make("taichi_so/Hexapod-v0")` gives the one-env Env (truncated by Gymnasium's
+TimeLimit at the spec's 1000 steps or make's `max_episode_steps`) and
+`gymnasium.make_vec(id, num_envs, vectorization_mode="vector_entry_point")` (the default mode
+for these ids) gives the batched VectorEnv of `make_vec`; keyword arguments go to `make` and
+`make_vec` (controller, seed, body/run parameters). Without the import, name the module in the
+id: `gymnasium.make("taichi_so.gym:taichi_so/Hexapod-v0")`. `register_envs` is also declared
+under the "gymnasium.envs" entry-point group, for plugin loaders that read it (Gymnasium 1.x
+has none). An MJCF model needs no id: `make_vec("path/to/model.xml", num_envs)`.
+
 Gymnasium is an optional extra: `pip install "taichi-so[gym]"`.
 """
 from __future__ import annotations
@@ -39,7 +50,7 @@ def _episode_seed(seed, episode):
     return pcg_np(np.uint32(seed) ^ pcg_np(np.uint32(episode) + np.uint32(0x9E3779B9)))
 
 
-def make_vec(body, num_envs, controller=None, max_episode_steps=1000, reward=None, seed=0, **params):
+def make_vec(body, num_envs=1, controller=None, max_episode_steps=1000, reward=None, seed=0, **params):
     """A gymnasium.vector.VectorEnv of `num_envs` robots of `body` (params as for Simulation)."""
     gym = _gymnasium()
     from .controllers import External
@@ -150,3 +161,33 @@ def make(body, controller=None, max_episode_steps=1000, reward=None, seed=0, **p
             self.vec.close()
 
     return TaichiSOEnv()
+
+
+# The built-in bodies with motors, as Gymnasium ids (test rigs left out).
+GYM_IDS = {f"taichi_so/{''.join(w.capitalize() for w in name.split('_'))}-v0": name
+           for name in ("twowheeled", "rail_wheel", "chain", "autistic", "hexapod", "humanoid", "humanoid_fixed",
+                        "humanoid_rot")}
+MAX_EPISODE_STEPS = 1000
+
+
+def _make_registered(body, **kwargs):
+    """gymnasium.make's entry point: the truncation is Gymnasium's TimeLimit (the spec's
+    max_episode_steps, or make's), so the env itself does not truncate."""
+    return make(body, max_episode_steps=kwargs.pop("max_episode_steps", 2**62), **kwargs)
+
+
+def register_envs():
+    """Register GYM_IDS with Gymnasium (done when this module is imported with Gymnasium installed)."""
+    gym = _gymnasium()
+    for env_id, body in GYM_IDS.items():
+        if env_id not in gym.registry:
+            gym.register(env_id, entry_point=f"{__name__}:_make_registered", vector_entry_point=f"{__name__}:make_vec",
+                         max_episode_steps=MAX_EPISODE_STEPS, kwargs={"body": body})
+
+
+try:
+    import gymnasium as _gymnasium_module  # noqa: F401
+except ImportError:                            # the ids appear once Gymnasium is installed
+    pass
+else:
+    register_envs()

@@ -184,7 +184,7 @@ class Panel:
 
 def write_video(log, out=None, camera="follow", env=0, grid=None, fps=30.0, size=(640, 480), seconds=None,
                 start=None, panel=False, trail=True, frames=None, every_record=False, progress=None):
-    """Write a video of run log `log` to `out` (.mp4 or .gif; default: the log's name, .gif)
+    """Write a video of run log `log` to `out` (.mp4 or .gif; default: the log's name, .mp4)
     and return its path. `grid` = (columns, rows) tiles envs env, env+1, ... with their labels;
     every_record draws each record once (played at fps) instead of sampling the time at fps."""
     from PIL import Image, ImageDraw
@@ -192,7 +192,7 @@ def write_video(log, out=None, camera="follow", env=0, grid=None, fps=30.0, size
     from .render import CAMERAS, Renderer, camera_path
     from .scene import Scene, log_envs
 
-    out = os.fspath(out) if out else os.path.splitext(os.fspath(log))[0] + ".gif"
+    out = os.fspath(out) if out else os.path.splitext(os.fspath(log))[0] + ".mp4"
     ext = os.path.splitext(out)[1].lower()
     if ext not in FORMATS:
         raise ParamError(f"out: unknown video format '{ext or out}'; allowed: {', '.join(FORMATS)}")

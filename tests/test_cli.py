@@ -93,4 +93,4 @@ def test_sweep_figure_list_and_animate(tmp_path, capsys):
     assert "autistic_vehicle" in capsys.readouterr().out
     assert cli.main(["run", "twowheeled", "--seconds", "1", "--out", str(tmp_path / "r")]) == 0
     assert cli.main(["animate", str(tmp_path / "r" / "run.npz"), "--frames", "3"]) == 0
-    assert (tmp_path / "r" / "run.gif").exists()
+    assert (tmp_path / "r" / "run.mp4").exists()                # the default: an MP4 next to the log

@@ -1,6 +1,8 @@
 """The Gymnasium vector environment: spaces, deterministic reset and step (bit for bit), a random
 policy for 1000 steps with next-step autoreset, truncation and termination, an in-kernel
-learning controller added to the action, Gymnasium's own env checker on the one-env variant."""
+learning controller added to the action, Gymnasium's own env checker on the one-env variant; the
+Gymnasium ids (gymnasium.make of one, make_vec through the vector entry point) and an MJCF model
+through make_vec."""
 import sys
 
 import numpy as np
@@ -126,3 +128,68 @@ def test_an_external_controller_with_an_inner_rule_saves_and_loads(taichi, tmp_p
     a, b = sim.run(steps=50, record=("base",)), back.run(steps=50, record=("base",))
     assert np.abs(a["base_pos"][-1] - a["base_pos"][0]).max() > 1e-3          # it moved
     assert np.array_equal(a["base_pos"], b["base_pos"])
+
+
+def test_gymnasium_ids_are_registered_for_the_built_in_bodies():
+    from importlib.metadata import entry_points
+
+    assert {"taichi_so/Twowheeled-v0", "taichi_so/Hexapod-v0", "taichi_so/Humanoid-v0"} <= set(tsgym.GYM_IDS)
+    for env_id, body in tsgym.GYM_IDS.items():
+        spec = gym.spec(env_id)
+        assert body in ts.body_names() and spec.kwargs == {"body": body} and spec.max_episode_steps == 1000
+        assert spec.vector_entry_point == "taichi_so.gym:make_vec"
+    (ep,) = [e for e in entry_points(group="gymnasium.envs") if e.name == "taichi_so"]
+    assert ep.load() is tsgym.register_envs                 # the declared plugin entry point
+
+
+def test_gymnasium_make_of_an_id_is_one_env(taichi):
+    single = gym.make("taichi_so/Twowheeled-v0", max_episode_steps=3, **NOISE)
+    assert isinstance(single, gym.Env) and not isinstance(single.unwrapped, gym.vector.VectorEnv)
+    obs, _ = single.reset(seed=4)
+    assert obs.shape == (2,) and obs in single.observation_space
+    for k in range(3):
+        obs, rew, term, trunc, _ = single.step(single.action_space.sample())
+        assert obs in single.observation_space and isinstance(rew, float) and not term and trunc == (k == 2)
+    single.close()
+
+
+def test_gymnasium_make_vec_of_an_id_is_our_vector_env(env):
+    vec = gym.make_vec("taichi_so/Twowheeled-v0", num_envs=4, vectorization_mode="vector_entry_point",
+                       max_episode_steps=300, **NOISE)
+    assert type(vec).__name__ == "TaichiSOVectorEnv" and vec.num_envs == 4 and vec.max_episode_steps == 300
+    a, b = _rollout(vec, 5, 3), _rollout(env, 5, 3)         # the same env as make_vec's, bit for bit
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    vec.close()
+
+
+ARM = """<mujoco model="arm">
+  <worldbody>
+    <body name="upper" pos="0 0 1">
+      <joint name="shoulder" axis="0 1 0" range="-90 90"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" mass="0.4"/>
+      <body name="lower" pos="0.3 0 0">
+        <joint name="elbow" axis="0 1 0"/>
+        <geom type="capsule" fromto="0 0 0 0.25 0 0" size="0.025" mass="0.2"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor joint="shoulder" gear="2" ctrlrange="-1 1"/>
+    <motor joint="elbow" ctrlrange="-1 1"/>
+  </actuator>
+</mujoco>
+"""
+
+
+def test_an_mjcf_model_through_make_vec(taichi, tmp_path):
+    pytest.importorskip("mujoco")
+    path = tmp_path / "arm.xml"
+    path.write_text(ARM)
+    vec = tsgym.make_vec(body=str(path), num_envs=2, max_episode_steps=3)
+    assert vec.single_observation_space.shape == (2,) and vec.single_action_space.shape == (2,)
+    obs, _ = vec.reset(seed=0)
+    for k in range(3):
+        obs, rew, term, trunc, _ = vec.step(np.ones((2, 2)))
+        assert np.all(np.isfinite(obs)) and not term.any() and trunc.all() == (k == 2)
+    assert np.all(obs[:, 1] > 0.01)                           # the elbow turned under its motor
+    vec.close()

@@ -155,12 +155,25 @@ def test_animate_bad_arguments_are_one_line(log, tmp_path, capsys, args, needle)
     assert needle in err and len(err.strip().splitlines()) == 1
 
 
-def test_mp4_without_imageio_ffmpeg_is_one_line(log, tmp_path, capsys, monkeypatch):
+def test_mp4_without_ffmpeg_is_one_line(log, tmp_path, capsys, monkeypatch):
+    """MP4 is the default; without imageio-ffmpeg, or without an ffmpeg for it, one line says
+    how to get one or to write a GIF."""
     import sys
+
+    import imageio_ffmpeg
+
+    def none():
+        raise RuntimeError("No ffmpeg exe could be found.")
+
+    monkeypatch.setattr(imageio_ffmpeg, "get_ffmpeg_exe", none)
+    assert cli.main(["animate", str(log[0])]) == 2
+    err = capsys.readouterr().err
+    assert "install ffmpeg or set IMAGEIO_FFMPEG_EXE" in err and "--out x.gif" in err
+    assert len(err.strip().splitlines()) == 1
     monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
     assert cli.main(["animate", str(log[0]), "--out", str(tmp_path / "x.mp4")]) == 2
     err = capsys.readouterr().err
-    assert "pip install 'taichi-so[video]'" in err and len(err.strip().splitlines()) == 1
+    assert "pip install imageio-ffmpeg" in err and "--out x.gif" in err and len(err.strip().splitlines()) == 1
 
 
 def test_render_speed_benchmark_runs(tmp_path, taichi):
