@@ -538,8 +538,9 @@ def export(body, params=None, *, contact_impedance: float = CONTACT_IMPEDANCE) -
 #     ground: the world is shifted down by the plane's height, so that it lies at z = 0.
 #   * Contacts: MuJoCo's own collision filter (contype/conaffinity, parent filter, exclude, pair)
 #     decides which geoms touch the ground. Spheres are one contact sphere, capsules their two end
-#     spheres, boxes their 8 corners, each grown by margin - gap (MuJoCo's contact acts from that
-#     distance); friction mu = MuJoCo's mixed sliding friction (condim 1: 0). The contact law is
+#     spheres, boxes their 8 corners, each grown by the distance at which MuJoCo's contact force
+#     sets in (its includemargin, read off the compiled model: MuJoCo 4.2 sums the two geoms'
+#     margins); friction mu = MuJoCo's mixed sliding friction (condim 1: 0). The contact law is
 #     ours, scaled by the robot's weight W = M 9.81 (M its mass): per contact sphere a spring
 #     k = hardness W, a damper c = 2 (1 - elasticity) sqrt(k M) and regularised Coulomb friction
 #     with slip = slip / W (body parameters hardness [1/m], elasticity, slip [m/s]).
@@ -573,8 +574,16 @@ WEIGHT_G = 9.81              # the weight that scales the contact law (independe
 MASSLESS_ARMATURE = 1e-9     # [kg m^2] for a massless link whose MuJoCo joint has no armature
 MIRROR_RTOL = 1e-9
 _PROBE_MARGIN = 1e4          # every pair MuJoCo's filter lets through touches at this margin
+_PROBE_LIFT = 1e3            # [m] the robot lowered so that every ground pair is in contact
 _SENSOR_CHOICES = ("actuated", "joints")
 _MIRROR_CHOICES = ("auto", "names", "none")
+
+
+def _no_midphase(mj, pm):
+    """Turn MuJoCo's collision midphase off in a probe copy (every geom pair of two bodies is tested)."""
+    bit = getattr(mj.mjtDisableBit, "mjDSBL_MIDPHASE", None)
+    if bit is not None:
+        pm.opt.disableflags |= int(bit)
 
 
 class MJCFError(BodyError):
@@ -1228,9 +1237,13 @@ class _Converter:
 
     def _probe_pairs(self):
         """Which geom pairs MuJoCo's collision filter lets through (contype/conaffinity, parent
-        filter, exclude, pairs): at a margin of 1e4 m every such pair is in contact at qpos0."""
+        filter, exclude, pairs): at a margin of 1e4 m every such pair is in contact at qpos0. The
+        midphase is off: its bounding-volume tree of a body with several geoms tests their boxes
+        without the margin, and would leave out the pairs of such bodies (Humanoid's torso, head
+        and lower arms against the ground)."""
         mj = self.mj
         pm = mj.MjModel.from_xml_path(self.path)
+        _no_midphase(mj, pm)
         pm.geom_margin[:] = _PROBE_MARGIN
         pm.geom_gap[:] = 0.0
         if pm.npair:
@@ -1276,6 +1289,37 @@ class _Converter:
             if not static(g1) and not static(g2):
                 self.other_pairs.setdefault(g1, []).append(g2)
                 self.other_pairs.setdefault(g2, []).append(g1)
+
+    def _ground_onsets(self):
+        """(robot geom, plane) -> the distance at which MuJoCo's contact force sets in (its
+        `includemargin`, the constraint's margin), read off the compiled model: the robot is
+        lowered by _PROBE_LIFT, so every ground pair is in contact at qpos0. The rule is MuJoCo's
+        and may change between versions (MuJoCo 4.2: the sum of the two geoms' margins, the gap
+        not subtracted; a <pair> sets its own); where no contact shows, the caller falls back to
+        the larger margin minus the larger gap."""
+        mj = self.mj
+        if not self.ground_pairs:
+            return {}
+        pm = mj.MjModel.from_xml_path(self.path)
+        _no_midphase(mj, pm)
+        pd = mj.MjData(pm)
+        pd.qpos[:] = pm.qpos0
+        for b in range(1, pm.nbody):
+            if pm.body_parentid[b] == 0 and pm.body_weldid[b] != 0:     # a moving child of the world
+                j = pm.body_jntadr[b]
+                if pm.body_jntnum[b] and pm.jnt_type[j] == mj.mjtJoint.mjJNT_FREE:
+                    pd.qpos[pm.jnt_qposadr[j] + 2] -= _PROBE_LIFT
+                else:
+                    pm.body_pos[b, 2] -= _PROBE_LIFT
+        mj.mj_forward(pm, pd)
+        onset = {}
+        for i in range(pd.ncon):
+            c = pd.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            for a, b in ((g1, g2), (g2, g1)):
+                if a in self.ground_geoms:
+                    onset.setdefault((b, a), float(c.includemargin))
+        return onset
 
     def _world_geoms_only(self, b):
         """A static body of a floating model: its geoms are scenery (they may not touch the robot,
@@ -1353,6 +1397,7 @@ class _Converter:
         mj, m, d = self.mj, self.m, self.d
         T = mj.mjtGeom
         self.ngeom_contact = 0
+        onset = self._ground_onsets()
         for g, others in sorted(self.other_pairs.items()):
             if self._seg_of_geom(g) is None:
                 continue
@@ -1381,7 +1426,7 @@ class _Converter:
                 if {m.pair_geom1[i], m.pair_geom2[i]} == {g, plane}:
                     margin = m.pair_margin[i] - m.pair_gap[i]
                     mu = 0.0 if m.pair_dim[i] == 1 else float(m.pair_friction[i, 0])
-            margin = float(margin)
+            margin = float(onset.get((g, plane), margin))      # MuJoCo's own, where it has one
             p = self.R0.T @ (np.array(d.geom_xpos[g], float) - self.o0)
             R = self.R0.T @ np.array(d.geom_xmat[g], float).reshape(3, 3)
             size = np.array(m.geom_size[g], float)
