@@ -89,7 +89,8 @@ class Stage:
     only: tuple = ()                # if given, the cells kept: ((rule, reading, eps, perturbation, *axis values), ...)
 
     def rules(self):
-        return [r for r in RULE_ORDER if any(rr == r for rr, _ in self.readings)]
+        """The rules with at least one cell (with `only`, a rule may have none)."""
+        return [r for r in RULE_ORDER if any(rr == r for rr, _ in self.readings) and self.cells(r)]
 
     def cells(self, rule):
         """[(labels, params)] of the rule's cells: labels = (reading, eps, perturbation, *axis values)."""

@@ -213,6 +213,7 @@ def test_confirmation_reruns_only_the_candidate_cells_with_fresh_seeds(smoke):
     for st in stages:
         assert st.name.startswith("confirm_") and st.seeds == atlas.CONFIRM_SEEDS == 16 and st.seconds == 3600.0
         assert st.seed == atlas.CONFIRM_SEED != atlas.SEED
+        assert set(st.rules()) == {c["cell"]["rule"] for c in found if "confirm_" + c["cell"]["stage"] == st.name}
         for rule in st.rules():
             for (reading, eps, pert, *_), _p in st.cells(rule):
                 planned.add((st.name[len("confirm_"):], rule, reading, float(eps), pert))
@@ -256,3 +257,11 @@ def test_atlas_video_tiles_the_first_env_of_each_label_replayed_bitwise(smoke, t
     nx, ny = res["grid"]
     assert nx * ny >= len(first) and tuple(meta["size"]) == (nx * 320, ny * 240)
     assert sum(1 for _ in frames) == res["frames"] >= 2 * atlas_video.FPS - 2
+
+
+def test_a_stage_restricted_to_some_cells_plans_only_their_rules():
+    """With `only`, a rule of the stage's readings that has no kept cell is not run at all (its
+    sweep would otherwise be an empty grid of default envs)."""
+    st = atlas.Stage("s", (("ulr", "measured"), ("dep", "plain")), (0.01,), ("kick5",), axes=(("c_init", (1.0,)),),
+                     only=(("ulr", "measured", 0.01, "kick5", 1.0),))
+    assert st.rules() == ["ulr"] and len(st.cells("ulr")) == 1 and st.cells("dep") == [] and st.envs() == 8
