@@ -119,7 +119,7 @@ def plot_chirality(rows, path):
     for i, rr in enumerate(readings):
         for j, (p, e) in enumerate(cols):
             v = [abs(float(r["chirality"])) for r in main if (r["rule"], r["reading"]) == rr
-                 and r["perturbation"] == p and float(r["eps"]) == e and r["chirality"] not in ("", "nan")]
+                 and r["perturbation"] == p and float(r["eps"]) == e and r.get("chirality") not in (None, "", "nan")]
             M[i, j] = np.median(v) if v else np.nan
     im = axs[0].imshow(M, aspect="auto", cmap="viridis", vmin=0, vmax=1 / np.sqrt(2))
     axs[0].set_yticks(np.arange(len(readings)), [f"{a} {b}" for a, b in readings], fontsize=7)
