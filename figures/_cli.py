@@ -122,3 +122,31 @@ def finish(out_dir, stem, result, fig=None, print_json=False):
         else:
             print(f"{text} {c.get('verdict', c.get('text', ''))}".rstrip())
     return result
+
+
+def atlas_input(args, figure, default=None):
+    """The atlas folder a figure reads: --atlas (else `default`); with --smoke the atlas's smoke
+    preset is run first into OUT/atlas_smoke. -> (rows of its results.csv, its body, the output
+    folder: --out, else the atlas folder). One-line errors for a missing folder or table."""
+    import json
+
+    from taichi_so import atlas
+
+    if args.smoke:
+        args.out = args.out or OUT
+        args.atlas = args.atlas or os.path.join(args.out, "atlas_smoke")
+        atlas.run("twowheeled", args.atlas, "smoke", write=True)
+    args.atlas = args.atlas or default
+    if not args.atlas:
+        raise SystemExit(f"taichi-so figure {figure}: give --atlas DIR (a folder written by taichi-so atlas BODY)")
+    path = os.path.join(args.atlas, "results.csv")
+    if not os.path.exists(path):
+        raise SystemExit(f"taichi-so figure {figure}: --atlas {args.atlas} has no results.csv (run `taichi-so atlas "
+                         f"BODY --out {args.atlas}` first)")
+    body = "twowheeled"
+    if os.path.exists(os.path.join(args.atlas, "atlas.json")):
+        with open(os.path.join(args.atlas, "atlas.json")) as fh:
+            body = json.load(fh).get("body", body)
+    out = args.out or args.atlas
+    os.makedirs(out, exist_ok=True)
+    return atlas.read_table(path), body, out

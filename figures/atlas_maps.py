@@ -19,7 +19,6 @@ candidate cells, counts) and OUT/atlas_tables.md (the tables of docs/atlas.md).
 from __future__ import annotations
 
 import collections
-import csv
 import os
 
 import numpy as np
@@ -29,12 +28,6 @@ from taichi_so.figures import _cli
 NAME = "atlas_maps"
 LABELS = ("rest", "spin", "circle", "straight", "circular pattern", "aligned pattern", "irregular")
 COLOURS = ("0.75", "tab:purple", "tab:blue", "tab:green", "tab:red", "tab:orange", "k")
-
-
-def read(path):
-    from taichi_so.atlas import read_table
-
-    return read_table(path)
 
 
 def candidates(rows, body="twowheeled"):
@@ -208,24 +201,7 @@ def main(argv=None):
     ap.add_argument("--atlas", default=None, help="an atlas folder (holds results.csv; default out/atlas_twowheeled)")
     ap.add_argument("--growth", default=None, help="chirality_growth.json for the lambda_J map (optional)")
     args = ap.parse_args(argv)
-    if args.smoke:
-        from taichi_so import atlas
-
-        args.out = args.out or _cli.OUT
-        args.atlas = args.atlas or os.path.join(args.out, "atlas_smoke")
-        atlas.run("twowheeled", args.atlas, "smoke", write=True)
-    args.atlas = args.atlas or os.path.join("out", "atlas_twowheeled")
-    path = os.path.join(args.atlas, "results.csv")
-    if not os.path.exists(path):
-        raise SystemExit(f"taichi-so figure: --atlas {args.atlas} has no results.csv (run `taichi-so atlas BODY --out "
-                         f"{args.atlas}` first)")
-    out = args.out or args.atlas
-    os.makedirs(out, exist_ok=True)
-    rows = read(path)
-    body = "twowheeled"
-    if os.path.exists(os.path.join(args.atlas, "atlas.json")):
-        with open(os.path.join(args.atlas, "atlas.json")) as fh:
-            body = json.load(fh).get("body", body)
+    rows, body, out = _cli.atlas_input(args, NAME, default=os.path.join("out", "atlas_twowheeled"))
     found = candidates(rows, body)
     info = []
     summ = os.path.join(args.atlas, "summary.json")

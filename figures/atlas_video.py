@@ -247,23 +247,8 @@ def main(argv=None):
         print(f"{NAME}: {msg}", flush=True)
 
     t0 = time.perf_counter()
-    if args.smoke:
-        from taichi_so import atlas
-
-        args.out = args.out or _cli.OUT
-        args.atlas = args.atlas or os.path.join(args.out, "atlas_smoke")
-        atlas.run("twowheeled", args.atlas, "smoke", write=True)
-    if not args.atlas:
-        raise SystemExit(f"taichi-so figure {NAME}: give --atlas DIR (a folder written by taichi-so atlas BODY)")
+    rows, _, out = _cli.atlas_input(args, NAME)
     path = os.path.join(args.atlas, "results.csv")
-    if not os.path.exists(path):
-        raise SystemExit(f"taichi-so figure {NAME}: --atlas {args.atlas} has no results.csv (run `taichi-so atlas "
-                         f"BODY --out {args.atlas}` first)")
-    from taichi_so.atlas import read_table
-
-    out = args.out or args.atlas
-    os.makedirs(out, exist_ok=True)
-    rows = read_table(path)
     chosen = first_of_each_label(rows)
     if not chosen:
         raise SystemExit(f"taichi-so figure {NAME}: {path} has no rows")

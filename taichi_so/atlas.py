@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import io
 import itertools
 import json
 import os
@@ -244,7 +243,6 @@ def record_figures(sim, steps, plan):
     return the atlas's records (every record_every steps after atlas_from: base, x, C) plus
     out['figure'] = dict(coarse, fine, model, sensor_names, dt, C_end) for figure_columns."""
     from taichi_so.figures import _hexapod as hx
-    from taichi_so.figures import _humanoid as hu
 
     if sim.time != 0.0:
         raise ParamError("atlas: the figures' records start at t = 0 (plan record_from 0)")
@@ -548,25 +546,9 @@ def columns(rows):
 
 def write_table(rows, out_dir):
     """results.csv (floats as repr) and results.parquet where pyarrow is present; -> the paths."""
-    cols = columns(rows)
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow({c: (repr(r[c]) if isinstance(r.get(c), float) else r.get(c, "")) for c in cols})
-    path = os.path.join(out_dir, "results.csv")
-    _write(path, buf.getvalue().encode())
-    written = [path]
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-    except ImportError:
-        return written
-    pq_path = os.path.join(out_dir, "results.parquet")
-    buf = pa.BufferOutputStream()
-    pq.write_table(pa.table({c: [r.get(c) for r in rows] for c in cols}), buf)
-    _write(pq_path, buf.getvalue().to_pybytes())
-    return written + [pq_path]
+    from .sweep import write_rows
+
+    return write_rows(rows, columns(rows), out_dir)
 
 
 def summary(rows, info, body, preset):

@@ -275,7 +275,12 @@ def gather(plan, out_dir):
 
 def write_table(rows, names, out_dir):
     """results.csv (and results.parquet where pyarrow is present); -> the paths written."""
-    cols = list(COLUMNS) + list(names) + [m for m in METRICS if any(m in r for r in rows)]
+    return write_rows(rows, list(COLUMNS) + list(names) + [m for m in METRICS if any(m in r for r in rows)], out_dir)
+
+
+def write_rows(rows, cols, out_dir):
+    """out_dir/results.csv of rows in the columns cols (floats as repr, so they read back exactly)
+    and results.parquet where pyarrow is present, both atomic; -> the paths written."""
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
