@@ -6,7 +6,8 @@ Rules and conditions. Every learning rule the project has is its own batch (RULE
 runs from the least biased start C = 0, h = 0 (c_init = h_init = 0) at the paper's rate 0.001 of
 its rate parameter (eps; DEP: urate) and at the rule's own default rate, where that differs.
 Protocol (as the TWOWHEELED figures, _twowheeled.protocol_setting): paper = sensor noise 0.1 for
-the first 5 s, then a deterministic run; noisy = noise throughout.
+the first 5 s, then a deterministic run; noisy = noise throughout; the atlas's named protocols
+(kick60, ..., noise0.05: _twowheeled.PROTOCOLS) where the atlas confirmed a claim.
 
 Measures per env (thresholds fixed here before any run was judged):
   amplitude(t)  the largest sensor std over the ROLL_S seconds up to t (recorded every
@@ -197,7 +198,7 @@ def figure(name, doc, body, claims, judge, argv=None, sensors=None, extra=None, 
     measures (pattern_measures over `sensors`, default all), then judge(m, sim, coarse, fine, s)
     -> {claim: bool per env of the condition rows s} for every key of `claims` ({key: text}).
     runner and measure replace run_rule and pattern_measures (same arguments: the HEXAPOD's).
-    Writes NAME[_noisy][_RULE].json and .png (a single rule names its file) into --out."""
+    Writes NAME[_PROTOCOL][_RULE].json and .png (a single rule names its file) into --out."""
     args = parser(doc).parse_args(argv)
     seeds, seconds, rules = sizes(args)
     by_rule, found, envs, traces, diverged = {}, {}, {}, {}, {}
@@ -222,8 +223,8 @@ def figure(name, doc, body, claims, judge, argv=None, sensors=None, extra=None, 
 
 
 def stem(name, args, rules):
-    """NAME[_noisy][_RULE]: a run of a single rule names its file."""
-    return name + ("" if args.protocol == "paper" else "_noisy") + ("" if len(rules) > 1 else f"_{rules[0]}")
+    """NAME[_PROTOCOL][_RULE]: a run of a single rule names its file."""
+    return name + tw.protocol_suffix(args.protocol) + ("" if len(rules) > 1 else f"_{rules[0]}")
 
 
 def plot(traces, name):

@@ -3,14 +3,19 @@ the paper's setting per learning rule and noise protocol (Config), one batched r
 conditions x seeds, the pattern and liveness measurements of each env, trajectory panels and
 the JSON output.
 
-Every script takes --controller {ulr, pimax, dep} (default ulr) and --protocol {paper, noisy}
-(default paper); conditions are written in the paper's terms and Config.params translates them
+Every script takes --controller {ulr, pimax, dep} (default ulr) and --protocol (PROTOCOLS,
+default paper); conditions are written in the paper's terms and Config.params translates them
 to the chosen rule. The setting (Config.setting) is the paper's where it says something and the
 rule's own defaults (LPZRobots' where they come from there) where it does not:
   protocol     'paper' (default): sensor noise 0.1, white uniform, for the first NOISE_SECONDS
                = 5 s of simulated time, then none, so the rest of the run is a pure function of
                (parameters, seed): the paper's "behaviour code" (Sect. 6.1, a little noise for a
                short time interval, then deterministic). 'noisy': noise 0.1 for the whole run.
+               The behaviour atlas's conditions where a claim was confirmed away from the paper's
+               protocol (docs/atlas.md), by the atlas's names (taichi_so.atlas.PERTURBATIONS):
+               'kick60', 'kick600' (the kick of 0.1 for 60 or 600 s, then none) and 'noise0.003',
+               'noise0.01', 'noise0.05' (the paper's kick, then a permanent white noise of that
+               strength: noise_after).
                Every condition that sets noise or noise_tau (so2_sensitivity's noise factors,
                the fixed SO(2) comparison of Fig. 4, the ideal plant) keeps the protocol's
                noise interval (noise_seconds).
@@ -56,7 +61,7 @@ from taichi_so.figures import _cli
 from taichi_so import metrics
 
 CONTROLLERS = ("ulr", "pimax", "dep")
-PROTOCOLS = ("paper", "noisy")
+PROTOCOLS = ("paper", "noisy", "kick60", "kick600", "noise0.003", "noise0.01", "noise0.05")
 NOISE = 0.1               # sensor noise strength (LPZRobots' default), white uniform
 NOISE_SECONDS = 5.0       # the paper protocol: noise only during the first 5 s of simulated time
 PHYSICS_STEP = 0.01 / 64   # s: the step of the published figure numbers (not the body's default 10 ms)
@@ -89,9 +94,19 @@ TAIL_S = 2.0
 
 
 def protocol_setting(protocol):
+    """The noise parameters of a protocol (PROTOCOLS): the atlas's named ones from its table."""
     if protocol not in PROTOCOLS:
         raise SystemExit(f"taichi-so figure: unknown protocol '{protocol}'; allowed: {', '.join(PROTOCOLS)}")
-    return dict(noise=NOISE, noise_tau=1.0, noise_seconds=NOISE_SECONDS if protocol == "paper" else np.inf)
+    if protocol in ("paper", "noisy"):
+        return dict(noise=NOISE, noise_tau=1.0, noise_seconds=NOISE_SECONDS if protocol == "paper" else np.inf)
+    from taichi_so.atlas import PERTURBATIONS
+
+    return dict(PERTURBATIONS[protocol], noise_tau=1.0)
+
+
+def protocol_suffix(protocol):
+    """'' (paper), '_noisy', or '_' + an atlas protocol's name: what output names carry."""
+    return "" if protocol == "paper" else "_" + protocol
 
 
 class Config:
@@ -105,7 +120,7 @@ class Config:
         self.rate = rule["rate"]
         self.readings = dict(rule["readings"])
         self.setting = dict(rule["setting"], **RUN_SETTING, **protocol_setting(protocol))
-        self.suffix = f"_{controller}" + ("" if protocol == "paper" else "_noisy")
+        self.suffix = f"_{controller}" + protocol_suffix(protocol)
         self._noted = set()
 
     @property
@@ -118,8 +133,9 @@ class Config:
 
     @property
     def noise_interval(self):
-        s = self.setting["noise_seconds"]
-        return "the whole run" if np.isinf(s) else f"the first {s:g} s, then none"
+        s, after = self.setting["noise_seconds"], self.setting.get("noise_after", 0.0)
+        return ("the whole run" if np.isinf(s) else f"the first {s:g} s, then " +
+                (f"{after:g} for the rest of the run" if after else "none"))
 
     @property
     def title(self):
@@ -128,7 +144,8 @@ class Config:
     def describe(self):
         """What goes into every JSON: controller, protocol and the setting."""
         return dict(controller=self.controller, protocol=dict(name=self.protocol, noise=NOISE,
-                    noise_seconds=self.setting["noise_seconds"], noise_interval=self.noise_interval),
+                    noise_seconds=self.setting["noise_seconds"], noise_after=self.setting.get("noise_after", 0.0),
+                    noise_interval=self.noise_interval),
                     rate_parameter=self.rate, readings=self.readings, setting=self.setting)
 
     def note(self, msg):
@@ -182,7 +199,8 @@ def add_args(ap):
                     help="learning rule (default ulr); its readings, rate parameter and setting: _twowheeled.RULES")
     ap.add_argument("--protocol", choices=PROTOCOLS, default="paper",
                     help=f"paper (default): sensor noise {NOISE:g} for the first {NOISE_SECONDS:g} s, then a "
-                         f"deterministic run; noisy: noise {NOISE:g} for the whole run")
+                         f"deterministic run; noisy: noise {NOISE:g} for the whole run; the atlas's kick60, kick600 "
+                         f"(a longer kick) and noise0.003, noise0.01, noise0.05 (the kick, then that noise for good)")
 
 
 def sizes(args):

@@ -6,9 +6,9 @@ The figure scripts name a claim after the rule's readings and rate parameter ('A
 eps=0.1' for the ULR, 'A xi-based eps=0.1' for PiMax, 'A plain urate=0.1' for DEP). Here the
 first and second reading of each rule become R1 and R2 and the rate is written eps, so one row
 holds the same claim for every rule; the legend under each table says what R1 and R2 are.
-Nothing is run: it reads DIR/NAME_RULE[_noisy].json and writes DIR/claims_table[_noisy].md.
+Nothing is run: it reads DIR/NAME_RULE[_PROTOCOL].json and writes DIR/claims_table[_PROTOCOL].md.
 
-    taichi-so figure claims_table [--dir figures/out] [--protocol paper|noisy]
+    taichi-so figure claims_table [--dir figures/out] [--protocol paper|noisy|kick60|...|noise0.05]
 """
 import json
 import os
@@ -29,7 +29,7 @@ def generic(key, readings, rate):
 
 
 def load(directory, name, rule, protocol):
-    path = os.path.join(directory, f"{name}_{rule}{'' if protocol == 'paper' else '_noisy'}.json")
+    path = os.path.join(directory, f"{name}_{rule}{tw.protocol_suffix(protocol)}.json")
     if not os.path.exists(path):
         return None
     with open(path) as fh:
@@ -107,7 +107,7 @@ def main(argv=None):
         raise SystemExit(f"taichi-so figure claims_table: no figure JSON in '{args.dir}' for the {args.protocol} "
                          f"protocol; run the figure scripts first")
     out_dir = args.out or args.dir
-    _cli.write_text(os.path.join(out_dir, "claims_table" + ("" if args.protocol == "paper" else "_noisy") + ".md"), text)
+    _cli.write_text(os.path.join(out_dir, "claims_table" + tw.protocol_suffix(args.protocol) + ".md"), text)
     print(text)
     return text
 

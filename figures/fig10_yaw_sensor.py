@@ -18,7 +18,7 @@ pose, as the issue asks ("count full rotations of the trunk").
 
     taichi-so figure fig10_yaw_sensor [--smoke] [--seeds K] [--seconds S] [--out DIR]
                                       [--controller ulr|homeokinesis|pimax|dep|all]
-                                      [--protocol paper|noisy]
+                                      [--protocol paper|noisy|kick60|...|noise0.05]
 """
 from __future__ import annotations
 

@@ -138,6 +138,27 @@ PRESETS = {
         "smoke": (Stage("main", (("ulr", "measured"), ("ulr", "propagated")), (0.001,), **LEGGED_SMOKE),),
     },
 }
+# The embodiment stage (issue 29): around the regions where learning stays alive (ε = 0.01, DEP's
+# urate 0.01; the paper's kick and a permanent noise 0.01, where every rule is alive in part), one
+# body parameter varied at a time about its default (the default is each stage's own baseline):
+# how strongly and how fast the motors act, the masses, where the axle sits, and the trunk's
+# contact with the ground. Fixed before its runs, as are its verdicts: a value "moves" a rule
+# reading where its alive share or a claim's share (CLAIMS) differs from the same stage's
+# default by more than EMBODIMENT_SHIFT; the ground (trunk_roughness, wheel_size) "points to
+# the ground" (issue 29: then add the friction pyramid) if such a move is a claim of Figs. 4-7
+# held in more than MAJORITY of a cell's seeds.
+EMBODIMENT_SHIFT = 0.25
+EMBODIMENT_AXES = (
+    ("motor_force", (0.5, 1.5, 5.0, 15.0)),           # torque cap [N m] (default 5)
+    ("motor_gain", (2.0, 20.0, 200.0, 2000.0)),        # servo damping: how far the wheels lag (default 200)
+    ("mass_factor", (0.3, 1.0, 3.0, 10.0)),            # trunk and wheel masses (default 1)
+    ("fore_aft_ratio", (0.5, 1.5 / 1.75, 1.0, 2.0)),   # axle position (default 1; the paper's 1.5:1.75)
+    ("trunk_roughness", (0.0, 0.8, 3.0, 10.0)),        # trunk-ground friction (default 0.8)
+    ("wheel_size", (0.8, 1.0, 1.15, 1.5)),             # wheel radius / 0.25 m: the trunk's ground contact
+)
+PRESETS["twowheeled"]["embodiment"] = tuple(
+    Stage(name, ALL_READINGS, (0.01,), ("kick5", "noise0.01"), axes=((name, values),))
+    for name, values in EMBODIMENT_AXES)
 SEED = 1            # every sweep's seed: env k of a sweep gets env_seeds(SEED, envs)[k]
 BATCH = 64          # envs per batch by default (one compiled capacity, taichi_so/simulation.py)
 
@@ -607,7 +628,7 @@ CLAIMS = {        # body -> claim -> (does it hold in a row, which rows it is ju
     **{body: {c: (_true(c), _everywhere) for c in cols} for body, cols in FIGURE_CLAIMS.items()},
 }
 CELL_KEYS = ("stage", "rule", "reading", "eps", "perturbation")
-CELL_AXES = ("c_init", "wheel_size", "c_angle")
+CELL_AXES = ("c_init", "wheel_size", "c_angle") + tuple(n for n, _ in EMBODIMENT_AXES if n != "wheel_size")
 CONFIRM_SEEDS = 16
 CONFIRM_SEED = 2
 CONFIRM_SECONDS = {"twowheeled": 3600.0}
@@ -703,7 +724,7 @@ def add_parser(subparsers):
                     "with --ray), bitwise the same however it is split; writes results.csv (one row per env) and "
                     "summary.json into --out. The same command into the same --out resumes it.")
     ap.add_argument("body", help=f"one of {', '.join(PRESETS)}")
-    ap.add_argument("--preset", default=None, help="full (default) or smoke")
+    ap.add_argument("--preset", default=None, help="full (default), smoke, or (twowheeled) embodiment")
     ap.add_argument("--smoke", action="store_true", help="the smoke preset: a small grid, well under a minute")
     ap.add_argument("--stage", action="append", metavar="NAME", help="run only this stage (repeatable)")
     ap.add_argument("--list", action="store_true", help="print the preset's stages and sizes, run nothing")

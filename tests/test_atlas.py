@@ -86,6 +86,12 @@ def test_presets_are_the_issues_grids():
         assert atlas.TWOWHEELED_SETTING[rule] == setting
     for body in atlas.PRESETS:                 # every parameter of every full plan is allowed
         atlas.check(body, atlas.plans(body, "full"))
+    # the embodiment stage: one body parameter at a time, its default among its values
+    emb = atlas.get_stages("twowheeled", "embodiment")
+    assert [s.name for s in emb] == [n for n, _ in atlas.EMBODIMENT_AXES] and all(s.envs() == 448 for s in emb)
+    defaults = atlas._defaults("twowheeled", "ulr")
+    assert all(defaults[n] in vals for n, vals in atlas.EMBODIMENT_AXES)
+    atlas.check("twowheeled", atlas.plans("twowheeled", "embodiment"))
 
 
 def _main(argv):

@@ -44,13 +44,19 @@ def _check_twowheeled(name, res, tmp_path, controller="ulr", protocol="paper"):
 
     from taichi_so.figures import _twowheeled as tw
 
-    stem = f"{name}_{controller}" + ("" if protocol == "paper" else "_noisy")
+    stem = f"{name}_{controller}" + tw.protocol_suffix(protocol)
     assert (tmp_path / f"{stem}.png").exists()
     saved = json.loads((tmp_path / f"{stem}.json").read_text())
     assert saved["figure"] == name and saved["thresholds"] and saved["alive_thresholds"] == tw.ALIVE
     assert saved["controller"] == controller and saved["protocol"]["name"] == protocol
-    noise_s = saved["setting"]["noise_seconds"]
-    assert noise_s == tw.NOISE_SECONDS if protocol == "paper" else math.isinf(noise_s)
+    noise_s, after = saved["setting"]["noise_seconds"], saved["setting"].get("noise_after", 0.0)
+    if protocol in ("paper", "noisy"):
+        assert noise_s == tw.NOISE_SECONDS if protocol == "paper" else math.isinf(noise_s)
+        assert after == 0.0
+    else:                                   # an atlas protocol: its kick, then its permanent noise
+        from taichi_so.atlas import PERTURBATIONS
+        assert (noise_s, after) == (PERTURBATIONS[protocol]["noise_seconds"], PERTURBATIONS[protocol]["noise_after"])
+        assert saved["protocol"]["noise_after"] == after
     assert saved["setting"]["noise"] == 0.1 and list(saved["readings"]) == list(tw.RULES[controller]["readings"])
     rate = tw.RULES[controller]["rate"]
     if controller != "dep":
@@ -102,6 +108,11 @@ def test_paper_protocol_stops_the_noise():
     paper, noisy = tw.Config("ulr", "paper"), tw.Config("ulr", "noisy")
     assert paper.setting["noise_seconds"] == tw.NOISE_SECONDS == 5.0 and paper.suffix == "_ulr"
     assert noisy.setting["noise_seconds"] == float("inf") and noisy.suffix == "_ulr_noisy"
+    after = tw.Config("ulr", "noise0.01")      # the atlas's: the paper's kick, then noise 0.01 for good
+    assert (after.setting["noise"], after.setting["noise_seconds"], after.setting["noise_after"]) == (0.1, 5.0, 0.01)
+    assert after.suffix == "_ulr_noise0.01" and "0.01 for the rest of the run" in after.noise_interval
+    with pytest.raises(SystemExit, match="unknown protocol 'noise7'; allowed: paper, noisy, kick60"):
+        tw.protocol_setting("noise7")
     assert tw.SETTING == paper.setting and tw.READINGS == {"measured": {"delta_x": 0}, "propagated": {"delta_x": 2}}
     dep = tw.Config("dep", "paper")
     assert dep.rate == "urate" and dep.rate_key(0.01) == "urate=0.01"
@@ -140,6 +151,7 @@ def _has(controller):
 # protocol compiles nothing new; pimax and dep compile their own learning kernel once.
 @pytest.mark.parametrize("controller, protocol", [
     ("ulr", "noisy"),
+    ("ulr", "noise0.01"),              # an atlas protocol: the kick, then a permanent noise
     pytest.param("pimax", "paper", marks=pytest.mark.skipif(not _has("pimax"),
                  reason="taichi_so.controllers has no 'pimax' controller yet")),
     pytest.param("dep", "paper", marks=pytest.mark.skipif(not _has("dep"),
