@@ -696,6 +696,66 @@ def confirmation(found, rows, body="twowheeled"):
     return out
 
 
+# -- the embodiment stage's verdicts (EMBODIMENT_SHIFT, fixed with the stage) -----------------------
+
+def embodiment_effects(rows):
+    """Per embodiment stage (its parameter), rule reading, perturbation and value: the alive share
+    and each TWOWHEELED claim's share (CLAIMS' tests, on every row) over the cell's seeds; the
+    shifts from the same stage's default value; moves = a shift > EMBODIMENT_SHIFT; majority =
+    the claims held in more than MAJORITY of the seeds. Returns (cells, verdicts): verdicts names,
+    per parameter, the readings moved, and `ground` (trunk_roughness or wheel_size gives a claim in
+    a majority of seeds where its default gives it in none: then the ground points to itself)."""
+    default = _defaults("twowheeled", "ulr")
+    axes = dict(EMBODIMENT_AXES)
+    groups = {}
+    for r in rows:
+        if r["stage"] in axes:
+            groups.setdefault((r["stage"], r["rule"], r["reading"], r["perturbation"], float(r[r["stage"]])),
+                              []).append(r)
+    cells = []
+    for (name, rule, reading, pert, value), rs in groups.items():
+        share = dict(alive=sum(str(r["alive"]) == "True" for r in rs) / len(rs))
+        for claim, (test, _) in CLAIMS["twowheeled"].items():
+            share[claim] = sum(test(r) for r in rs) / len(rs)
+        cells.append(dict(parameter=name, rule=rule, reading=reading, perturbation=pert, value=value,
+                          seeds=len(rs), share=share, majority=[c for c in CLAIMS["twowheeled"]
+                                                                 if share[c] > MAJORITY]))
+    base = {(c["parameter"], c["rule"], c["reading"], c["perturbation"]): c for c in cells
+            if c["value"] == default[c["parameter"]]}
+    verdicts = {name: [] for name in axes}
+    ground = []
+    for c in cells:
+        b = base.get((c["parameter"], c["rule"], c["reading"], c["perturbation"]))
+        c["shift"] = {k: c["share"][k] - b["share"][k] for k in c["share"]} if b else {}
+        c["moves"] = [k for k, v in c["shift"].items() if abs(v) > EMBODIMENT_SHIFT]
+        if c["moves"]:
+            verdicts[c["parameter"]].append(f"{c['rule']} {c['reading']} {c['perturbation']} at {c['value']:g}: "
+                                            + ", ".join(f"{k} {c['shift'][k]:+.2f}" for k in c["moves"]))
+        if c["parameter"] in ("trunk_roughness", "wheel_size") and b and any(
+                k in c["majority"] and b["share"][k] == 0 for k in CLAIMS["twowheeled"]):
+            ground.append(f"{c['parameter']} {c['value']:g}: {c['rule']} {c['reading']} {c['perturbation']}")
+    return cells, dict(moved=verdicts, ground=ground)
+
+
+def write_embodiment(rows, out_dir, say):
+    """embodiment.json and embodiment.md: every cell's shares, its shifts from the default, the verdicts."""
+    cells, verdicts = embodiment_effects(rows)
+    claims = ["alive"] + list(CLAIMS["twowheeled"])
+    lines = ["| parameter | value | rule | reading | perturbation | " + " | ".join(claims) + " | moves |",
+             "|" + "---|" * (len(claims) + 6)]
+    for c in sorted(cells, key=lambda c: (c["parameter"], c["rule"], c["reading"], c["perturbation"], c["value"])):
+        lines.append(f"| {c['parameter']} | {c['value']:g} | {c['rule']} | {c['reading']} | {c['perturbation']} | "
+                     + " | ".join(f"{c['share'][k]:.2f}" for k in claims) + " | " + ", ".join(c["moves"]) + " |")
+    lines += ["", "Moved (a share shifted by more than %g from the default value):" % EMBODIMENT_SHIFT]
+    for name, moved in verdicts["moved"].items():
+        lines.append(f"- {name}: " + ("; ".join(moved) if moved else "none"))
+    lines.append("- the ground points to itself: " + ("; ".join(verdicts["ground"]) if verdicts["ground"] else "no"))
+    _write(os.path.join(out_dir, "embodiment.json"), json.dumps(dict(cells=cells, verdicts=verdicts,
+                                                                      shift=EMBODIMENT_SHIFT), indent=1).encode())
+    _write(os.path.join(out_dir, "embodiment.md"), ("\n".join(lines) + "\n").encode())
+    say(f"embodiment verdicts: {os.path.join(out_dir, 'embodiment.md')}")
+
+
 # -- command line ---------------------------------------------------------------------------------
 
 def write_confirmation(conf, out_dir, say):
@@ -783,6 +843,8 @@ def main(args) -> int:
             sweep.require_ray()
         rows, _ = run(args.body, out, preset, args.stage, batch=args.batch, threads=args.threads or 1,
                       ray_address=args.ray, say=say, write=True)
+        if preset == "embodiment" and args.body == "twowheeled":
+            write_embodiment([{k: str(v) for k, v in r.items()} for r in rows], out, say)
         if found is not None:
             write_confirmation(confirmation(found, [{k: str(v) for k, v in r.items()} for r in rows], args.body),
                                out, say)

@@ -271,3 +271,20 @@ def test_a_stage_restricted_to_some_cells_plans_only_their_rules():
     st = atlas.Stage("s", (("ulr", "measured"), ("dep", "plain")), (0.01,), ("kick5",), axes=(("c_init", (1.0,)),),
                      only=(("ulr", "measured", 0.01, "kick5", 1.0),))
     assert st.rules() == ["ulr"] and len(st.cells("ulr")) == 1 and st.cells("dep") == [] and st.envs() == 8
+
+
+def test_embodiment_verdicts_compare_each_value_with_the_default_of_its_stage():
+    def rows(stage, value, pattern, alive, n=8):
+        return [dict(stage=stage, rule="ulr", reading="measured", perturbation="kick5", eps="0.01",
+                     **{stage: str(value)}, pattern=pattern if k < n // 2 + 1 else "circle",
+                     alive=str(alive and k < n // 2 + 1)) for k in range(n)]
+
+    table = (rows("motor_force", 5.0, "circle", False) + rows("motor_force", 15.0, "circle", True)
+             + rows("wheel_size", 1.0, "circle", False) + rows("wheel_size", 1.15, "circular pattern", False))
+    cells, verdicts = atlas.embodiment_effects(table)
+    by = {(c["parameter"], c["value"]): c for c in cells}
+    assert by["motor_force", 15.0]["share"]["alive"] == 5 / 8 and by["motor_force", 15.0]["moves"] == ["alive"]
+    assert by["motor_force", 5.0]["moves"] == [] and by["wheel_size", 1.15]["majority"] == ["CP"]
+    assert verdicts["moved"]["motor_force"] == ["ulr measured kick5 at 15: alive +0.62"]
+    assert verdicts["ground"] == ["wheel_size 1.15: ulr measured kick5"]
+    assert verdicts["moved"]["mass_factor"] == []
