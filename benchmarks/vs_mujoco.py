@@ -21,6 +21,8 @@ were shared with other processes is marked (its rate is a lower bound).
 
     python benchmarks/vs_mujoco.py                 # -> benchmarks/out/vs_mujoco.json
     python benchmarks/vs_mujoco.py --quick         # small batches, short runs (smoke test)
+    python benchmarks/vs_mujoco.py --models        # Gymnasium's Ant, Hopper, Humanoid in both engines, DEP in
+                                                   # our loop (benchmarks/vs_mujoco_models.py; its docstring)
 """
 from __future__ import annotations
 
@@ -98,8 +100,16 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    ap.add_argument("--models", action="store_true",
+                    help="Gymnasium's Ant, Hopper and Humanoid instead (benchmarks/vs_mujoco_models.py)")
+    ap.add_argument("--out", type=Path, default=None,
+                    help=f"JSON output (default {DEFAULT_OUT.name}; with --models vs_mujoco_models.json)")
     a = ap.parse_args(argv)
+    if a.models:
+        import vs_mujoco_models
+        vs_mujoco_models.run(a.threads, a.quick, a.out)
+        return
+    a.out = a.out or DEFAULT_OUT
     q = 1 if a.quick else 0
     searched = {r["body"]: r for r in mj.mujoco_rows(a.threads, a.quick)}
     ours, theirs, ratios = {}, {}, {}
