@@ -79,7 +79,8 @@ from taichi_so.params import Param
 
 NAME = "hexapod"
 DOC = __doc__
-RUN_DEFAULTS = {"substeps": 10}   # physics step 1 ms, the largest converged one (see "Step size")
+RUN_DEFAULTS = {"substeps": 10,    # physics step 1 ms, the largest converged one (see "Step size")
+                "servo_rate_theta": 0.0}   # the hip servos' rate at the step's start, as judged (see "Step size")
 
 PI = np.pi
 

@@ -5,8 +5,9 @@ Every joint force law here is a spring-damper toward a target, integrated implic
 tau~ - (h kd + h^2 kp) qdd, so the ABA pivot gets dimp = h kd + h^2 kp and the explicit part
 tau~ is what remains. Laws: passive springs, joint limits (Scratch tau, dimp), and the joint's
 actuator (Scratch act_tau = its tau~, act_dimp, act_cap): a velocity motor, a PD(+I) position
-servo, LPZRobots' velocity-controlled position servo or a force motor (target torque minus an
-implicit damper, MuJoCo's motor and general actuators). The actuator's torque cap is applied
+servo, LPZRobots' velocity-controlled position servo (its desired rate taken within the step
+where the run parameter servo_rate_theta says: the midpoint by default) or a force motor
+(target torque minus an implicit damper, MuJoCo's motor and general actuators). The actuator's torque cap is applied
 in the ABA backward pass (kernels/aba.py), where the joint's articulated inertia is known:
 the implicit law is used when its predicted torque lies within the cap, else the capped
 constant (no implicit term).
@@ -81,12 +82,24 @@ def joint_torques(m: ti.template(), s: ti.template(), io: ti.template(), w: ti.t
                 kd = m.act_damp[e, b]
                 law, d_law = target - kd * qd, h * kd
             else:
+                # the desired rate (V/2) e taken at the error e - theta h qd+ within the step
+                # (run parameter servo_rate_theta; 0.5: the midpoint, second order, while the
+                # damper toward the rate stays backward Euler): tau = -gain ((1 + theta h V/2) qd+
+                # - (V/2) e). At the step's start (theta 0, explicit) the servo runs ahead of the
+                # exact law by O(h) (docs/physics.md, "The velocity-controlled servo's rate law").
+                # Where even the explicit rate would cross the target in one step, it is clipped
+                # to |e|/h and stays explicit.
                 err = target - q
-                rate = 0.5 * m.act_vmax[e, b] * err
+                half_v = 0.5 * m.act_vmax[e, b]
+                rate = half_v * err
                 lim = ti.abs(err) / h
-                rate = ti.min(lim, ti.max(-lim, rate))
+                mid = 1.0
+                if ti.abs(rate) <= lim:
+                    mid = 1.0 + m.servo_rate_theta[e] * h * half_v
+                else:
+                    rate = ti.min(lim, ti.max(-lim, rate))
                 cap_law = cap * sp.tanh(ti.abs(err) / m.act_halfwidth[e, b] + m.act_damp[e, b])
-                law, d_law = -gain * (qd - rate), h * gain
+                law, d_law = -gain * (mid * qd - rate), h * gain * mid
             act_tau, act_dimp, act_cap = law, d_law, cap_law
         w.tau[e, b] = tau
         w.dimp[e, b] = dimp

@@ -59,7 +59,7 @@ ARRAYS = (
     # -- Model: per env, run parameters and what is derived from them
     *[(MODEL, name, "f64", (), "run") for name in (
         "gravity", "noise", "noise_tau", "noise_after", "noise_after_tau", "contact_layer", "slip_min",
-        "contact_implicit", "momentum_projection", "limit_k", "limit_c")],
+        "contact_implicit", "servo_rate_theta", "momentum_projection", "limit_k", "limit_c")],
     (MODEL, "total_mass", "f64", (), "derived"),
     (MODEL, "massless", "i32", ("nb",), "derived"),        # 1: mass and rotational inertia 0 (a joint frame)
     (MODEL, "noise_steps", "i32", (), "derived"),

@@ -47,6 +47,9 @@ RUN_PARAMS = {
     "slip_min": Param(1e-3, 1e-9, 10.0, "smallest slip used by the friction law (regularises Coulomb friction)"),
     "contact_implicit": Param(1.0, 0.0, 1.0, "implicit weight theta of the ground contact and rope laws (1: implicit "
                                              "Euler of their impedance, 0: the explicit law; docs/physics.md)"),
+    "servo_rate_theta": Param(0.5, 0.0, 1.0, "where in the step the velocity-controlled servo takes its desired rate "
+                                             "(V/2) e: 0 at the step's start (explicit, first order), 0.5 at its "
+                                             "midpoint (second order), 1 at its end (docs/physics.md)"),
     "momentum_projection": Param(1.0, 0.0, 1.0, "1: a floating robot's linear momentum follows P+ = P + h dP/dt "
                                                 "exactly (no O(h) drift); 0: plain semi-implicit Euler (docs/physics.md)",
                                  integer=True),
