@@ -74,10 +74,14 @@ against 0.594); random commands drive no joint more than 0.005 rad past its stop
 (tests/test_humanoid.py allows 0.05). A stop acts within the step that would cross it
 (docs/physics.md, "Joint stops that act within the step"); before it did, a joint went 0.18 rad
 past at 5 ms and the default was 2 ms. Larger steps pass the convergence tolerances (up to 5 ms)
-but not every behaviour test: at 3.3 and 4 ms the shoulder servo exceeds its desired rate in the
-step before it arrives by more than the 2 % tests/test_humanoid.py allows (4 ms: 3.7 %), at 5 ms one of the two seeds
-of the Sect. 7.3 smoke test no longer starts in the running pattern; Fig. 1 keeps the pattern in
-16/16 seeds at 2 and 2.5 ms, 15 at 3.3 and 4 ms, 14 at 5 ms (docs/humanoid.md).
+but not every behaviour test. Since the servo's desired rate is taken at the step's midpoint
+(run parameter servo_rate_theta 0.5; docs/physics.md, "The velocity-controlled servo's rate
+law") the servo test, the convergence tests and the Fig. 1 and Sect. 7.3 smoke tests pass at
+3.3, 4 and 5 ms (re-measured 2026-12-22; docs/physics.md, "Default steps"); the Fig. 10 smoke
+test does not: the trunk's pitch at the start grows with the step (0.091 turns at 0.5 ms, 0.103
+at 2.5, 0.118 at 3.3, 0.132 at 5 ms) and parts from the integrated rotation sensor by more than
+its 0.05. Fig. 1 kept the pattern in 16/16 seeds at 2 and 2.5 ms, 15 at 3.3 and 4 ms, 14 at 5 ms
+(docs/humanoid.md; measured before the midpoint rate).
 The momentum projection (docs/physics.md, "Momentum") is what keeps the free-floating robot from
 spinning up and diverging at 4-5 ms.
 The paper's Fig. 1 also averages the sensors over s4avg = 15 control steps, a controller setting.
