@@ -78,9 +78,10 @@ but not every behaviour test. Since the servo's desired rate is taken at the ste
 (run parameter servo_rate_theta 0.5; docs/physics.md, "The velocity-controlled servo's rate
 law") the servo test, the convergence tests and the Fig. 1 and Sect. 7.3 smoke tests pass at
 3.3, 4 and 5 ms (re-measured 2026-12-22; docs/physics.md, "Default steps"); the Fig. 10 smoke
-test does not: the trunk's pitch at the start grows with the step (0.091 turns at 0.5 ms, 0.103
-at 2.5, 0.118 at 3.3, 0.132 at 5 ms) and parts from the integrated rotation sensor by more than
-its 0.05. Fig. 1 kept the pattern in 16/16 seeds at 2 and 2.5 ms, 15 at 3.3 and 4 ms, 14 at 5 ms
+test does not: its pose-turn count, taken from the record at 0.1 s in the middle of the start,
+grows with the step (0.091 turns at 0.5 ms, 0.103 at 2.5, 0.118 at 3.3, 0.132 at 5 ms: at 5 ms
+the start stalls in its second to fourth control steps) and parts from the integrated rotation
+sensor by more than its 0.05. Fig. 1 kept the pattern in 16/16 seeds at 2 and 2.5 ms, 15 at 3.3 and 4 ms, 14 at 5 ms
 (docs/humanoid.md; measured before the midpoint rate).
 The momentum projection (docs/physics.md, "Momentum") is what keeps the free-floating robot from
 spinning up and diverging at 4-5 ms.
