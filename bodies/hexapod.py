@@ -59,8 +59,8 @@ median error of 1.5, 2.8, 3.7 and 7.9 mm at 0.25, 1, 1.25 and 2 ms (44, 41 and 3
 1 cm at 1, 1.25 and 2 ms). The hip servos take their desired rate at the step's start
 (RUN_DEFAULTS servo_rate_theta 0, as these numbers were measured): at the midpoint (0.5, the
 other bodies' default) the chaotic third gait from the drop is 12.2 mm off the 0.25 ms run at
-1 ms, its settled gaits the same to 0.3 mm (docs/physics.md). The robot is multistable under these commands, and some gaits' mean
-heights differ by centimetres between fine references (docs/physics.md, "The hexapod's step" and
+1 ms, its settled gaits the same to 0.3 mm (docs/physics.md). The robot is multistable under
+these commands, and some gaits' mean heights differ by centimetres between fine references (docs/physics.md, "The hexapod's step" and
 "Predicted branches"). Most of that error is made in the drop: continued from the 0.05 ms run's
 state 2 s after it (hexapod_step_study.py --settled 2), 91 of 128 gaits are reproducible and the
 median error is 1.4 mm at 1 ms and 2.2 mm at 2 ms (75 and 73 of 91 within 1 cm).

@@ -7,10 +7,10 @@ tau~ is what remains. Laws: passive springs, joint limits (Scratch tau, dimp), a
 actuator (Scratch act_tau = its tau~, act_dimp, act_cap): a velocity motor, a PD(+I) position
 servo, LPZRobots' velocity-controlled position servo (its desired rate taken within the step
 where the run parameter servo_rate_theta says: the midpoint by default) or a force motor
-(target torque minus an implicit damper, MuJoCo's motor and general actuators). The actuator's torque cap is applied
-in the ABA backward pass (kernels/aba.py), where the joint's articulated inertia is known:
-the implicit law is used when its predicted torque lies within the cap, else the capped
-constant (no implicit term).
+(target torque minus an implicit damper, MuJoCo's motor and general actuators). The
+actuator's torque cap is applied in the ABA backward pass (kernels/aba.py), where the joint's
+articulated inertia is known: the implicit law is used when its predicted torque lies within
+the cap, else the capped constant (no implicit term).
 """
 import taichi as ti
 
