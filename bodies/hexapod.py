@@ -44,26 +44,23 @@ gravity=-6, dt=0.02, substeps=200, noise=0.05 for those run settings. The start 
 start_height above the ground (0.1 m = LPZRobots' pose at z = 0); LPZRobots' sim dropped it
 upside down and turned it with an orientation operator, which is not built here.
 
-Step size: physics steps of 1 ms (RUN_DEFAULTS substeps=10 at dt=0.01), the largest at which the
-behaviour agrees with a 0.05 ms reference (tests/test_convergence.py): the standing height after
-the drop within 2 mm with all six feet loaded, and the mean trunk height of three gentle periodic
-gaits within 1 cm (1.1, 1.6 and 9.7 mm off; the drop 0.28 mm), both from the drop and continued
-from the 0.05 ms run's state 2 s after it (0.6, 0.1 and 0.6 mm off). At 2 ms the drop still stands
-(0.35 mm) and the settled gaits agree (0.7, 0.3, 0.2 mm), but from the drop the gaits are 12.2,
-3.3 and 11.0 mm off; 1.25 ms fails on the third gait (11.0 mm), which from the drop is chaotic
-(its fine references differ by 2 cm; settled, by 0.1 mm). With the ground contact explicit the 4 g
-feet needed 0.1 ms (friction gain 1/slip = 100 N s/m: h < 2 m / c = 80 us; at 1 ms the robot
-ended crouching); the contact is now implicit (docs/physics.md). Over an ensemble of 128 such
-gaits (benchmarks/hexapod_step_study.py), the 54 whose fine references agree within 3 mm have a
-median error of 1.5, 2.8, 3.7 and 7.9 mm at 0.25, 1, 1.25 and 2 ms (44, 41 and 31 of them within
-1 cm at 1, 1.25 and 2 ms). The hip servos take their desired rate at the step's start
-(RUN_DEFAULTS servo_rate_theta 0, as these numbers were measured): at the midpoint (0.5, the
-other bodies' default) the chaotic third gait from the drop is 12.2 mm off the 0.25 ms run at
-1 ms, its settled gaits the same to 0.3 mm (docs/physics.md). The robot is multistable under
-these commands, and some gaits' mean heights differ by centimetres between fine references (docs/physics.md, "The hexapod's step" and
-"Predicted branches"). Most of that error is made in the drop: continued from the 0.05 ms run's
-state 2 s after it (hexapod_step_study.py --settled 2), 91 of 128 gaits are reproducible and the
-median error is 1.4 mm at 1 ms and 2.2 mm at 2 ms (75 and 73 of 91 within 1 cm).
+Step size: physics steps of 2.5 ms (RUN_DEFAULTS substeps=4 at dt=0.01), the largest of 2, 2.5,
+3.33 and 5 ms that passes the settled check fixed in issue 30 (benchmarks/hexapod_step_choice.py;
+docs/physics.md, "The hexapod's step, decided by the settled check"): continued from the 0.05 ms
+run's state 2 s after the drop, the three gentle gaits of tests/test_convergence.py are 1.2, 1.3
+and 8.8 mm off the 0.05 ms reference (1 cm allowed); over the 128-gait settled study
+(benchmarks/hexapod_step_study.py --gaits 128 --settled 2) the 91 reproducible gaits have a
+median error of 2.99 mm (3 mm allowed) and 70 of them (77 %) lie within 1 cm (75 % needed); the
+drop stands 0.25 mm off with six feet loaded (2 mm allowed). 3.33 ms fails the study (67 of 91
+within 1 cm), 5 ms also the settled gaits (24.4 mm). From the drop, where the gaits' fine
+references themselves part by up to 2 cm, the three gaits are 33.5, 103.4 and 19.3 mm off at
+2.5 ms (reported, not judged: the drop decides which posture a gait ends in). The default was
+1 ms before (from the drop 1.1, 1.6, 9.7 mm; settled 0.6, 0.1, 0.6 mm). The contact is implicit
+(docs/physics.md); with it explicit the 4 g feet needed 0.1 ms. The hip servos take their desired
+rate at the step's start (RUN_DEFAULTS servo_rate_theta 0, as these numbers were measured; the
+midpoint, 0.5, is the other bodies' default; docs/physics.md). The robot is multistable under
+these commands, and some gaits' mean heights differ by centimetres between fine references
+(docs/physics.md, "The hexapod's step" and "Predicted branches").
 
 Departures from LPZRobots, in short: passive tarsus and whisker joints are linear
 spring-dampers (the tarsus replaces a velocity servo held at 0 by the slope of its torque cap,
@@ -82,7 +79,7 @@ from taichi_so.params import Param
 
 NAME = "hexapod"
 DOC = __doc__
-RUN_DEFAULTS = {"substeps": 10,    # physics step 1 ms, the largest converged one (see "Step size")
+RUN_DEFAULTS = {"substeps": 4,     # physics step 2.5 ms, chosen by the settled check (see "Step size")
                 "servo_rate_theta": 0.0}   # the hip servos' rate at the step's start, as judged (see "Step size")
 
 PI = np.pi

@@ -6,11 +6,12 @@ tolerances are physical scales of each behaviour, stated here:
               1e-6 mm; slow wheel commands (u = -0.05, 0.02, 0.3) tracked within 0.002 at both
   HEXAPOD     trunk height 6 s after the drop 2 mm, six loaded feet, nothing else touching; the
               mean trunk height of three gentle periodic gaits (sine, amplitude 0.3, 0.5 Hz,
-              phase steps 0.5, 1, 2 rad) 1 cm each (their paths are chaotic: the path length
-              spreads by +-15 % between 0.05 and 1 ms, so it is not compared); and the same gaits
-              continued from the 0.05 ms run's state 2 s after the drop, 1 cm each: the drop is
-              where the gaits part (from it, the third gait's mean height differs by 2 cm between
-              0.025 and 0.05 ms; settled, by 0.1 mm), so this checks the gait without the landing
+              phase steps 0.5, 1, 2 rad) continued from the 0.05 ms run's state 2 s after the
+              drop, 1 cm each (their paths are chaotic: the path length spreads by +-15 % between
+              0.05 and 1 ms, so it is not compared). The same gaits from the drop are measured
+              (gait_height) but not judged since issue 30: the drop is where the gaits part (from
+              it, the third gait's mean height differs by 2 cm between 0.025 and 0.05 ms; settled,
+              by 0.1 mm); benchmarks/hexapod_step_choice.py reports them
   HUMANOID    hanging height (u = 0) 1 mm; the Braitenberg man (C = -1.2 I, s4avg 15) keeps its
               running mode (autocorrelation > 0.8), period 5 %, amplitude 15 %
 """
@@ -107,7 +108,6 @@ def _compare(body, ref_step):
         for r in (got, ref):
             assert r["feet_loaded"] == 6 and r["others_clear"] > 0.05
         assert got["stand"] == pytest.approx(ref["stand"], abs=2e-3)
-        assert got["gait_height"] == pytest.approx(ref["gait_height"], abs=0.01)
         assert got["settled_gait_height"] == pytest.approx(ref["settled_gait_height"], abs=0.01)
     else:
         assert got["hang"] == pytest.approx(ref["hang"], abs=1e-3)

@@ -207,7 +207,7 @@ def _random_commands(seconds, substeps, limit_factor=1.3):
     return excess
 
 
-@pytest.mark.parametrize("substeps,limit_factor", [(100, 1.3), (10, 1.3), (100, 1.0)])
+@pytest.mark.parametrize("substeps,limit_factor", [(100, 1.3), (4, 1.3), (100, 1.0)])   # 4: the default step
 def test_random_commands_for_60_seconds_stay_finite_and_inside_the_stops(substeps, limit_factor):
     """limit_factor 1: the stops sit at the ends of the servo ranges, so full commands press
     the joints into them."""
