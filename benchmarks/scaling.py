@@ -476,6 +476,7 @@ def plot(points, rows, path, threads):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
     fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
     for body in dict.fromkeys(p["body"] for p in points):
         ps = [p for p in points if p["body"] == body]
@@ -502,6 +503,9 @@ def plot(points, rows, path, threads):
         ax[2].set(xscale="log", xlabel="links", ylabel="seconds", title="compile time per batch shape (fresh process)")
         ax[2].set_ylim(bottom=0)
         ax[2].legend()
+        for a in ax[1:]:                     # the chain lengths as plain numbers (log ticks mislabel them)
+            a.set_xticks(n, [str(k) for k in n])
+            a.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
