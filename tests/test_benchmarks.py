@@ -81,3 +81,27 @@ def test_mujoco_closed_loop_senses_as_we_do_and_a_constant_output_is_the_open_lo
     states, stable, _ = mj._rollout(m, ctrl[None])
     per = int(round(p["dt"] / 2e-3))
     assert stable and np.allclose(states[0, per - 1::per, 1:4], base, rtol=0, atol=1e-12)
+
+
+def test_vs_mujoco_models_quick_times_both_engines_on_the_gymnasium_files(tmp_path):
+    """vs_mujoco --models --quick (issue 31 §4): Ant, Hopper and Humanoid run in both engines,
+    each with its step search against its own 0.05 ms run, and write finite, positive rates; no
+    env diverges and every MuJoCo rollout stays stable. (Its ratios are not judged: a smoke test.)"""
+    import pytest
+    pytest.importorskip("mujoco")
+    pytest.importorskip("gymnasium")
+    out = tmp_path / "m.json"
+    proc = subprocess.run([sys.executable, "benchmarks/vs_mujoco.py", "--models", "--quick", "--threads", "2",
+                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    result = json.loads(out.read_text())
+    assert sorted(result["models"]) == ["ant", "hopper", "humanoid"]
+    assert sorted({r["model"] for r in result["rows"]}) == ["ant", "hopper", "humanoid"]
+    for r in result["rows"]:
+        assert r["diverged"] == 0 and r["mujoco_stable"], r["model"]
+        assert r["ours"]["env_steps_per_s"] > 0 and all(v["env_steps_per_s"] > 0 for v in r["mujoco"].values())
+        assert all(np.isfinite(x) and x > 0 for x in r["ratio"].values()), r["model"]
+        assert r["steps"]["own"] == pytest.approx({"ant": 0.01, "hopper": 0.002, "humanoid": 0.003}[r["model"]])
+    assert {(s["engine"], s["model"]) for s in result["search"]} == {(e, m) for e in ("ours", "mujoco")
+                                                                   for m in ("ant", "hopper", "humanoid")}
+    assert "ratio eq" in proc.stdout
