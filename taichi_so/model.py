@@ -168,13 +168,18 @@ def _ranges(owner, nb):
 
 def build_model(body, params: dict, envs: int) -> Model:
     """The Model of `envs` robots of `body` (a body module or object) for resolved parameters
-    (name -> (envs,) array, as params.resolve gives them): one description per env, compiled."""
+    (name -> (envs,) array, as params.resolve gives them): one description per distinct parameter
+    set (a body's build is a function of its parameters), one per env in the stack, compiled."""
     source = f"body '{body.NAME}'"
-    specs = []
+    specs, built = [], {}        # envs with equal parameters share one description (built once)
     for e in range(envs):
-        b = B.BodyBuilder(body.NAME, source)
-        body.build({k: float(params[k][e]) for k in body.PARAMS}, b)
-        specs.append(b.spec)
+        p = {k: float(params[k][e]) for k in body.PARAMS}
+        key = np.array(list(p.values()), np.float64).tobytes()      # exact: -0.0 is not 0.0 here
+        if key not in built:
+            b = B.BodyBuilder(body.NAME, source)
+            body.build(p, b)
+            built[key] = b.spec
+        specs.append(built[key])
     ground = {k: params["ground_" + k] for k in ("hardness", "elasticity", "roughness", "slip")}
     return compile_model(body.NAME, specs, source, ground)
 
