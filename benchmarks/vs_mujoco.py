@@ -5,8 +5,9 @@ thread count: TWOWHEELED (1024 envs), HUMANOID hanging on its bungee (64) and HE
              docs/physics.md), the `ulr` learning rule in the loop (noise 0.05), no recording;
              a 20-step warm-up compiles, then run(seconds) is timed, continued until it lasted
              MIN_WALL seconds; the batch goes back to its start (reset, untimed) before a call
-             would take it past SPAN simulated seconds, so that every timing covers the first
-             SPAN seconds (diverged envs freeze and cost nothing; they are counted)
+             would take it past scaling.SPAN (20) simulated seconds, so that every timing covers
+             the first 20 s (scaling.time_ours: diverged envs freeze and cost nothing, and every
+             hexapod under ulr diverges at 39-161 s; they are counted)
   MuJoCo     the same bodies exported by taichi_so.mjcf, mujoco.rollout over as many envs with a
              fixed open-loop command, at the largest timestep at which MuJoCo passes the
              behaviour tests that chose our defaults (tests/test_convergence.py's metrics and
@@ -32,7 +33,6 @@ import argparse
 import datetime
 import json
 import sys
-import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -46,38 +46,20 @@ BODIES = {"twowheeled": (1024, 16), "humanoid": (64, 16), "hexapod": (64, 16)}  
 MIN_WALL = (5.0, 0.5)
 ROUNDS = (5, 2)                   # paired timing rounds per body (full, quick)
 ROUND_WALL = (8.0, 1.0)           # estimated wall seconds of one MuJoCo timing run at most
-SPAN = 20.0                       # simulated seconds from the start that a timing of ours covers (then back to
-                                  # the start, untimed): a frozen (diverged) env costs nothing, and 64 hexapods
-                                  # under ulr began to diverge from 60 s on at 2.5 ms, which inflated the rate
 
 
 def taichi_row(body, envs, threads, min_wall):
     import taichi_so as ts
+    from scaling import time_ours             # timed over the first SPAN s of a run (diverged envs cost nothing)
     ts.runtime.init(arch="cpu", threads=threads, offline_cache=False)   # see step_rate.py on the cache key
     sim = ts.Simulation(body, envs=envs, controller="ulr", params={"noise": 0.05})
     sim.run(steps=20, record=())
-    h = sim.dt / sim.substeps
-    steps, wall, diverged = 0, 0.0, set()
-    chunk = max(1, min(int(SPAN / sim.dt), int(200_000 / (envs * sim.substeps))))
-    own0, mach0 = mj._cpu()
-    while wall < min_wall:
-        if (sim.step_count + chunk) * sim.dt > SPAN + 1e-9:      # untimed: back to the start (see SPAN)
-            diverged |= set(sim.diverged)
-            sim.reset()
-        t = time.perf_counter()
-        sim.run(steps=chunk, record=())
-        wall += time.perf_counter() - t
-        steps += chunk
-    diverged |= set(sim.diverged)
-    own1, mach1 = mj._cpu()
-    others = None if mach0 is None else max(0.0, ((mach1 - mach0) - (own1 - own0)) / wall)
-    sim_seconds = steps * sim.dt
-    import os
-    return dict(engine="taichi-so", body=body, envs=envs, threads=threads, step=h, dt=sim.dt, substeps=sim.substeps,
-                controller="ulr", sim_seconds=sim_seconds, wall_seconds=wall,
-                env_steps_per_s=envs * steps * sim.substeps / wall, rtf=envs * sim_seconds / wall,
-                diverged=len(diverged), others=others,
-                contended=others is not None and others > (os.cpu_count() or 1) - threads + mj.BUSY)
+    t = time_ours(sim, min_wall, threads)
+    sim_seconds = t["control_steps"] * sim.dt
+    return dict(engine="taichi-so", body=body, envs=envs, threads=threads, step=sim.dt / sim.substeps, dt=sim.dt,
+                substeps=sim.substeps, controller="ulr", sim_seconds=sim_seconds, wall_seconds=t["wall_s"],
+                env_steps_per_s=t["env_steps_per_s"], rtf=envs * sim_seconds / t["wall_s"],
+                diverged=t["diverged"], others=t["others"], contended=t["contended"])
 
 
 def paired_rounds(body, envs, threads, min_wall, searched, rounds, round_wall):
