@@ -163,15 +163,13 @@ def test_rest_on_the_bungee_is_a_bounded_hanging_pose():
     assert low[0] > 0.0 and low[1] < 0.0                            # hanging free / standing
 
 
-def test_servo_reaches_its_target_within_speed_and_torque_limits():
-    """Trunk fixed, no gravity: the left shoulder's axis 1 (about the fixed forward axis; the arm
-    turns about it as one rigid piece) is commanded from the middle of its range to u = 0.8.
-    power_factor 0.6 (env 0): starts torque-limited, then follows the desired rate (vmax/2) e,
-    arrives in ~0.35 s and stays. power_factor 0.05 (env 1): torque-limited all the way, arrives
-    later and, with d = 0, overshoots up to its stop. The arm's angular acceleration times its
-    inertia about the axis never exceeds the cap P pf tanh(2|e|/(max - min) + d)."""
+def servo_step_response(run=RUN):
+    """The servo test's run (its docstring below) at the run settings `run`: the arm's
+    inertia about the axis, the sensor x, joint rate qd and angle q of the commanded joint per
+    control step, its angle error e, and the step at which each env arrives (also
+    benchmarks/issue30_servo_step/servo_rate.py)."""
     sim = ts.Simulation("humanoid_fixed", envs=2, controller="fixed",
-                        params={**RUN, "c": 0.0, "power_factor": [0.6, 0.05], "gravity": 0.0})
+                        params={**run, "c": 0.0, "power_factor": [0.6, 0.05], "gravity": 0.0})
     sim.run(seconds=2.0, record=())                                 # settle at u = 0
     i = sim.sensor_names.index("shoulder_l_a1")
     b = sim.model.motor_joint[i]
@@ -195,6 +193,19 @@ def test_servo_reaches_its_target_within_speed_and_torque_limits():
     half = (A["act_hi"][0, b] - A["act_lo"][0, b]) / 2
     e = (u - x) * half                                              # angle error [rad]
     arrive = [int(np.argmax(np.abs(x[:, k] - u) < 0.05)) for k in range(2)]
+    q = np.concatenate([s["q"][None, :, b], out["q"][:, :, b - 1]])
+    return dict(A=A, b=b, u=u, x=x, qd=qd, q=q, e=e, half=half, inertia=inertia, arrive=arrive)
+
+
+def test_servo_reaches_its_target_within_speed_and_torque_limits():
+    """Trunk fixed, no gravity: the left shoulder's axis 1 (about the fixed forward axis; the arm
+    turns about it as one rigid piece) is commanded from the middle of its range to u = 0.8.
+    power_factor 0.6 (env 0): starts torque-limited, then follows the desired rate (vmax/2) e,
+    arrives in ~0.35 s and stays. power_factor 0.05 (env 1): torque-limited all the way, arrives
+    later and, with d = 0, overshoots up to its stop. The arm's angular acceleration times its
+    inertia about the axis never exceeds the cap P pf tanh(2|e|/(max - min) + d)."""
+    r = servo_step_response()
+    A, b, u, x, qd, e, half, inertia, arrive = (r[k] for k in ("A", "b", "u", "x", "qd", "e", "half", "inertia", "arrive"))
     assert 0.2 < arrive[0] * DT < 0.6 and arrive[1] > arrive[0]
     assert np.all(np.abs(x[-50:, 0] - u) < 0.02)                    # env 0 stays at the target
     assert np.abs(x[:, 1]).max() < 1.1 + 0.01                       # env 1 swings up to the stop

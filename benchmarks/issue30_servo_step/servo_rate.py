@@ -1,46 +1,20 @@
-"""Scratch copy of tests/test_humanoid.py::test_servo_reaches_its_target... at a chosen substep
-count, printing where the rate and torque bounds are exceeded."""
+"""tests/test_humanoid.py's servo test run (servo_step_response) at a chosen substep count and
+run settings, printing where the rate and torque bounds are exceeded.
+
+    python benchmarks/issue30_servo_step/servo_rate.py SUBSTEPS ["{'servo_rate_theta': 0.0}"]"""
+import os
 import sys
 import numpy as np
 import taichi_so as ts
 ts.init(arch="cpu", threads=1)
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "tests"))
+from test_humanoid import servo_step_response  # noqa: E402
 
 sub = int(sys.argv[1]) if len(sys.argv) > 1 else 8
 extra = eval(sys.argv[2]) if len(sys.argv) > 2 else {}
-RUN = {"dt": 0.02, "substeps": sub}
 DT = 0.02
-
-def _descends(parent, k, b):
-    while k > b:
-        k = parent[k]
-    return k == b
-
-sim = ts.Simulation("humanoid_fixed", envs=2, controller="fixed",
-                    params={**RUN, "c": 0.0, "power_factor": [0.6, 0.05], "gravity": 0.0, **extra})
-sim.run(seconds=2.0, record=())
-i = sim.sensor_names.index("shoulder_l_a1")
-b = sim.model.motor_joint[i]
-s = sim.snapshot()
-u = 0.8
-s["ctrl_h"][:, i] = np.arctanh(u)
-sim.restore(s)
-A, parent = sim.model.arrays, sim.model.parent
-R, p = sim.body_poses()
-inertia = np.zeros(2)
-for e in range(2):
-    ax = R[e, parent[b]] @ A["joint_axis"][e, b]
-    for k in range(b, sim.model.nb):
-        if _descends(parent, k, b):
-            d = p[e, k] + R[e, k] @ A["com"][e, k] - p[e, b]
-            d = d - ax * (d @ ax)
-            inertia[e] += ax @ R[e, k] @ A["inertia"][e, k] @ R[e, k].T @ ax + A["mass"][e, k] * (d @ d)
-out = sim.run(seconds=3.0, record=("joints", "sensors"))
-x = np.concatenate([s["io_x"][None, :, i], out["x"][:, :, i]])
-qd = np.concatenate([s["qd"][None, :, b], out["qd"][:, :, b - 1]])
-q = np.concatenate([s["q"][None, :, b], out["q"][:, :, b - 1]])
-half = (A["act_hi"][0, b] - A["act_lo"][0, b]) / 2
-e = (u - x) * half
-arrive = [int(np.argmax(np.abs(x[:, k] - u) < 0.05)) for k in range(2)]
+r = servo_step_response({"dt": DT, "substeps": sub, **extra})
+A, b, u, x, qd, e, half, inertia, arrive = (r[k] for k in ("A", "b", "u", "x", "qd", "e", "half", "inertia", "arrive"))
 V = A["act_vmax"][0, b]
 print(f"h={DT/sub*1e3:.2f} ms inertia={inertia} gain={A['act_gain'][0,b]} V={V} cap={A['act_cap'][:,b]} half={half}")
 print("arrive", arrive, "ok1", 0.2 < arrive[0]*DT < 0.6 and arrive[1] > arrive[0],
